@@ -1,0 +1,104 @@
+//! The accelerator interface and the registry of methods by name.
+//!
+//! An accelerator answers the two queries of pbrt's aggregates: the closest
+//! hit ([`Accelerator::intersect`]) and whether anything blocks a segment
+//! ([`Accelerator::occluded`]). Invariant of every implementation: the
+//! closest hit is the one of brute force, object and `t` to the bit, ties in
+//! `t` going to the lower object index; `occluded` is true exactly when brute
+//! force finds some hit in `(t_min, t_max)`.
+
+mod brute;
+
+pub use brute::BruteForce;
+
+use crate::math::Ray;
+use crate::scene::Scene;
+use crate::stats::RayCounters;
+
+/// The first object a ray meets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the unit ray.
+    pub t: f64,
+    /// The object's ordinal in file order.
+    pub object: u32,
+}
+
+impl Hit {
+    /// Whether `self` comes before `other`: smaller `t`, ties to the lower index.
+    #[inline]
+    pub fn is_before(&self, other: &Hit) -> bool {
+        self.t < other.t || (self.t == other.t && self.object < other.object)
+    }
+
+    /// The earlier of two optional hits.
+    #[inline]
+    pub fn earliest(a: Option<Hit>, b: Option<Hit>) -> Option<Hit> {
+        match (a, b) {
+            (Some(x), Some(y)) => Some(if y.is_before(&x) { y } else { x }),
+            (x, None) => x,
+            (None, y) => y,
+        }
+    }
+}
+
+/// A spatial index over a scene's objects.
+pub trait Accelerator: Send + Sync {
+    /// The closest hit in `(ray.t_min, ray.t_max)`.
+    fn intersect(&self, ray: &Ray, counters: &mut RayCounters) -> Option<Hit>;
+    /// Whether any object is hit in `(ray.t_min, ray.t_max)`; stops at the first.
+    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool;
+    /// The structure report of `octobeam stats`, as a JSON object.
+    fn structure(&self) -> serde_json::Value;
+}
+
+/// The acceleration methods, by the names the command line uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum AccelKind {
+    /// Every ray against every object (Whitted 1980); the reference.
+    Brute,
+}
+
+impl AccelKind {
+    pub fn name(&self) -> &'static str {
+        match self {
+            AccelKind::Brute => "brute",
+        }
+    }
+
+    /// Every method, in the order reports list them.
+    pub fn all() -> &'static [AccelKind] {
+        &[AccelKind::Brute]
+    }
+}
+
+impl std::fmt::Display for AccelKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for AccelKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<AccelKind, String> {
+        AccelKind::all()
+            .iter()
+            .copied()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = AccelKind::all().iter().map(|k| k.name()).collect();
+                format!("unknown accelerator '{s}', expected one of: {}", names.join(", "))
+            })
+    }
+}
+
+/// Options of the structures' builders.
+#[derive(Clone, Debug, Default)]
+pub struct BuildOptions {}
+
+/// Builds the accelerator `kind` over `scene`'s objects.
+pub fn build<'s>(kind: AccelKind, scene: &'s Scene, _options: &BuildOptions) -> Box<dyn Accelerator + 's> {
+    match kind {
+        AccelKind::Brute => Box::new(BruteForce::new(&scene.objects)),
+    }
+}

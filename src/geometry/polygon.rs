@@ -1,0 +1,292 @@
+//! Planar polygons, convex or concave, and polygonal patches.
+//!
+//! A ray meets the polygon's plane at one `t`; the hit counts when the point,
+//! projected onto the coordinate plane that drops the normal's dominant axis,
+//! lies inside the polygon by the even–odd crossing rule (Haines, "Point in
+//! Polygon Strategies", Graphics Gems IV, 1994). The crossing rule is right for
+//! concave polygons, which the SPD gears contain; a triangle fan would not be.
+//!
+//! Patches (`pp`) carry one normal per vertex. For shading the polygon is
+//! split by ear clipping (Meisters 1975) and the normal interpolated with
+//! barycentric weights inside the triangle that holds the point.
+//!
+//! Invariants: at least three vertices, non-zero area (Newell's normal is
+//! non-zero), unit `normal`, and for patches non-zero vertex normals.
+
+use crate::math::{Aabb, Ray, Vec3};
+
+#[derive(Clone, Debug)]
+pub struct Polygon {
+    vertices: Vec<Vec3>,
+    /// Vertices projected onto the plane of axes `(u_axis, v_axis)`.
+    projected: Vec<(f64, f64)>,
+    normal: Vec3,
+    plane_offset: f64,
+    u_axis: usize,
+    v_axis: usize,
+    bounds: Aabb,
+    vertex_normals: Option<Vec<Vec3>>,
+    /// Ear-clipping triangulation (indices into `vertices`), only for patches.
+    triangles: Vec<[usize; 3]>,
+}
+
+/// Why a polygon could not be built.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PolygonDefect {
+    ZeroArea,
+    ZeroVertexNormal,
+}
+
+impl Polygon {
+    /// A polygon over `vertices` (counter-clockwise seen from the front), with
+    /// optional per-vertex normals for a patch.
+    pub fn new(vertices: Vec<Vec3>, vertex_normals: Option<Vec<Vec3>>) -> Result<Polygon, PolygonDefect> {
+        let newell = newell_normal(&vertices);
+        let bounds = Aabb::from_points(vertices.iter().copied());
+        let scale = bounds.diagonal();
+        if vertices.len() < 3 || newell.length() <= 1e-12 * scale * scale || !newell.is_finite() {
+            return Err(PolygonDefect::ZeroArea);
+        }
+        let normal = newell.normalize();
+        let drop = normal.dominant_axis();
+        let (u_axis, v_axis) = ((drop + 1) % 3, (drop + 2) % 3);
+        let projected: Vec<(f64, f64)> = vertices.iter().map(|v| (v[u_axis], v[v_axis])).collect();
+        let vertex_normals = match vertex_normals {
+            Some(ns) => {
+                if ns.iter().any(|n| n.length() == 0.0) {
+                    return Err(PolygonDefect::ZeroVertexNormal);
+                }
+                Some(ns.into_iter().map(Vec3::normalize).collect())
+            }
+            None => None,
+        };
+        let triangles = if vertex_normals.is_some() {
+            ear_clip(&projected)
+        } else {
+            Vec::new()
+        };
+        Ok(Polygon {
+            plane_offset: normal.dot(vertices[0]),
+            vertices,
+            projected,
+            normal,
+            u_axis,
+            v_axis,
+            bounds,
+            vertex_normals,
+            triangles,
+        })
+    }
+
+    pub fn vertices(&self) -> &[Vec3] {
+        &self.vertices
+    }
+
+    pub fn normal(&self) -> Vec3 {
+        self.normal
+    }
+
+    pub fn has_vertex_normals(&self) -> bool {
+        self.vertex_normals.is_some()
+    }
+
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<f64> {
+        let denom = self.normal.dot(ray.dir);
+        if denom == 0.0 {
+            return None;
+        }
+        let t = (self.plane_offset - self.normal.dot(ray.origin)) / denom;
+        if !(t > ray.t_min && t < ray.t_max) {
+            return None;
+        }
+        let p = ray.at(t);
+        self.contains_projected(p[self.u_axis], p[self.v_axis])
+            .then_some(t)
+    }
+
+    /// Even–odd crossing test of the projected point against the projected polygon.
+    #[inline]
+    fn contains_projected(&self, pu: f64, pv: f64) -> bool {
+        let mut inside = false;
+        let mut prev = self.projected[self.projected.len() - 1];
+        for &cur in &self.projected {
+            if (cur.1 > pv) != (prev.1 > pv)
+                && pu < (prev.0 - cur.0) * (pv - cur.1) / (prev.1 - cur.1) + cur.0
+            {
+                inside = !inside;
+            }
+            prev = cur;
+        }
+        inside
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    pub fn normal_at(&self, point: Vec3) -> Vec3 {
+        let Some(normals) = &self.vertex_normals else {
+            return self.normal;
+        };
+        let p = (point[self.u_axis], point[self.v_axis]);
+        let mut best = (f64::NEG_INFINITY, Vec3::ZERO);
+        for tri in &self.triangles {
+            let w = barycentric(p, self.projected[tri[0]], self.projected[tri[1]], self.projected[tri[2]]);
+            let worst = w[0].min(w[1]).min(w[2]);
+            if worst > best.0 {
+                let n = normals[tri[0]] * w[0] + normals[tri[1]] * w[1] + normals[tri[2]] * w[2];
+                best = (worst, n);
+            }
+            if worst >= 0.0 {
+                break;
+            }
+        }
+        if best.1.length() > 0.0 {
+            best.1.normalize()
+        } else {
+            self.normal
+        }
+    }
+}
+
+/// Newell's normal: twice the vector area, robust for non-convex polygons.
+fn newell_normal(vertices: &[Vec3]) -> Vec3 {
+    let mut n = Vec3::ZERO;
+    for (i, &cur) in vertices.iter().enumerate() {
+        let next = vertices[(i + 1) % vertices.len()];
+        n += Vec3::new(
+            (cur.y - next.y) * (cur.z + next.z),
+            (cur.z - next.z) * (cur.x + next.x),
+            (cur.x - next.x) * (cur.y + next.y),
+        );
+    }
+    n
+}
+
+fn cross2(o: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+}
+
+fn barycentric(p: (f64, f64), a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> [f64; 3] {
+    let area = cross2(a, b, c);
+    if area == 0.0 {
+        return [f64::NEG_INFINITY; 3];
+    }
+    [cross2(p, b, c) / area, cross2(a, p, c) / area, cross2(a, b, p) / area]
+}
+
+/// Ear clipping of a simple 2D polygon into `n - 2` triangles.
+fn ear_clip(points: &[(f64, f64)]) -> Vec<[usize; 3]> {
+    let signed_area: f64 = (0..points.len())
+        .map(|i| {
+            let (a, b) = (points[i], points[(i + 1) % points.len()]);
+            a.0 * b.1 - b.0 * a.1
+        })
+        .sum();
+    let mut ring: Vec<usize> = (0..points.len()).collect();
+    if signed_area < 0.0 {
+        ring.reverse();
+    }
+    let mut triangles = Vec::with_capacity(points.len().saturating_sub(2));
+    while ring.len() > 3 {
+        let n = ring.len();
+        let ear = (0..n).find(|&i| {
+            let (a, b, c) = (ring[(i + n - 1) % n], ring[i], ring[(i + 1) % n]);
+            cross2(points[a], points[b], points[c]) > 0.0
+                && ring.iter().all(|&k| {
+                    k == a || k == b || k == c || {
+                        let w = barycentric(points[k], points[a], points[b], points[c]);
+                        w.iter().any(|&x| x < 0.0)
+                    }
+                })
+        });
+        // A polygon with no strictly convex ear is degenerate in its projection;
+        // clip the first vertex so the loop always ends.
+        let i = ear.unwrap_or(0);
+        triangles.push([ring[(i + n - 1) % n], ring[i], ring[(i + 1) % n]]);
+        ring.remove(i);
+    }
+    triangles.push([ring[0], ring[1], ring[2]]);
+    triangles
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ray(o: Vec3, d: Vec3) -> Ray {
+        Ray::new(o, d, 0.0, f64::INFINITY)
+    }
+
+    fn square() -> Polygon {
+        Polygon::new(
+            vec![
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ],
+            None,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn hit_miss_back_side_and_parallel() {
+        let p = square();
+        let down = Vec3::new(0.0, 0.0, -1.0);
+        assert_eq!(p.intersect(&ray(Vec3::new(0.5, 0.5, 2.0), down)), Some(2.0));
+        assert_eq!(p.intersect(&ray(Vec3::new(0.5, 0.5, -2.0), -down)), Some(2.0));
+        assert!(p.intersect(&ray(Vec3::new(1.5, 0.5, 2.0), down)).is_none());
+        // A ray in a direction parallel to the plane never hits.
+        assert!(p
+            .intersect(&ray(Vec3::new(-1.0, 0.5, 0.0), Vec3::new(1.0, 0.0, 0.0)))
+            .is_none());
+        assert!(p
+            .intersect(&ray(Vec3::new(-1.0, 0.5, 1.0), Vec3::new(1.0, 0.0, 0.0)))
+            .is_none());
+    }
+
+    #[test]
+    fn concave_polygon_notch_is_empty() {
+        // A "U": the notch between the arms must not be hit (a fan from vertex 0 would hit it).
+        let u = Polygon::new(
+            [(0.0, 0.0), (3.0, 0.0), (3.0, 3.0), (2.0, 3.0), (2.0, 1.0), (1.0, 1.0), (1.0, 3.0), (0.0, 3.0)]
+                .iter()
+                .map(|&(x, y)| Vec3::new(x, y, 0.0))
+                .collect(),
+            None,
+        )
+        .unwrap();
+        let down = Vec3::new(0.0, 0.0, -1.0);
+        assert!(u.intersect(&ray(Vec3::new(1.5, 2.0, 1.0), down)).is_none());
+        assert!(u.intersect(&ray(Vec3::new(0.5, 2.0, 1.0), down)).is_some());
+        assert!(u.intersect(&ray(Vec3::new(1.5, 0.5, 1.0), down)).is_some());
+    }
+
+    #[test]
+    fn zero_area_is_a_defect() {
+        let line = vec![Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0), Vec3::new(2.0, 0.0, 0.0)];
+        assert_eq!(Polygon::new(line, None).unwrap_err(), PolygonDefect::ZeroArea);
+    }
+
+    #[test]
+    fn patch_normals_interpolate() {
+        let v = vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        let n = vec![Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 0.0, 1.0)];
+        let p = Polygon::new(v, Some(n)).unwrap();
+        assert_eq!(p.normal_at(Vec3::ZERO), Vec3::new(0.0, 0.0, 1.0));
+        let mid = p.normal_at(Vec3::new(0.5, 0.0, 0.0));
+        assert!(mid.x > 0.3 && mid.z > 0.3);
+    }
+
+    #[test]
+    fn ear_clipping_concave_gives_n_minus_two_inside_triangles() {
+        let pts = [(0.0, 0.0), (3.0, 0.0), (3.0, 3.0), (2.0, 3.0), (2.0, 1.0), (1.0, 1.0), (1.0, 3.0), (0.0, 3.0)];
+        let tris = ear_clip(&pts);
+        assert_eq!(tris.len(), pts.len() - 2);
+        let total: f64 = tris.iter().map(|t| cross2(pts[t[0]], pts[t[1]], pts[t[2]]) / 2.0).sum();
+        assert!((total - 7.0).abs() < 1e-12);
+    }
+}

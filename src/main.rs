@@ -1,0 +1,317 @@
+//! The `octobeam` command line. Only this file prints and exits.
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use octobeam::accel::{self, AccelKind, BuildOptions};
+use octobeam::render::{self, RenderSettings};
+use octobeam::scene::{Camera, ParseOptions, Scene};
+use octobeam::visibility::RayByRay;
+use serde_json::json;
+use std::error::Error;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "octobeam", version, about = "Whitted ray tracing with beams through an octree, and every classic accelerator side by side")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (the built-in default scene when none is given) to PNG or PPM.
+    Render(RenderArgs),
+    /// Dump the first hit of one ray per pixel centre, for cross-checking renderers.
+    Hits(HitsArgs),
+    /// Print counts by primitive kind, lights, materials, bounding box and camera.
+    Info(InfoArgs),
+}
+
+#[derive(Args)]
+struct SceneArgs {
+    /// Skip degenerate objects with a warning instead of failing.
+    #[arg(long)]
+    lenient: bool,
+}
+
+#[derive(Args)]
+struct ResolutionArgs {
+    /// Image width in pixels (default: the scene's).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels (default: the scene's).
+    #[arg(long)]
+    height: Option<u32>,
+}
+
+#[derive(Args)]
+struct AccelArgs {
+    /// Acceleration method.
+    #[arg(long, value_enum, default_value_t = AccelKind::Brute)]
+    accel: AccelKind,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// NFF scene file; omitted, the built-in default scene.
+    scene: Option<PathBuf>,
+    /// Output image: PNG, or PPM when the name ends in .ppm.
+    #[arg(short, long, default_value = "octobeam.png")]
+    output: PathBuf,
+    #[command(flatten)]
+    resolution: ResolutionArgs,
+    #[command(flatten)]
+    accel: AccelArgs,
+    /// Samples per pixel, a square number k*k on a regular sub-lattice.
+    #[arg(long, default_value_t = 1, value_parser = parse_spp)]
+    spp: u32,
+    /// Jitter the samples inside their strata (stratified sampling, seeded).
+    #[arg(long)]
+    jitter: bool,
+    /// Seed of the jittered pattern.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Longest chain of rays, primary ray included.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    max_depth: u32,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    threads: Option<u32>,
+    /// Screen tile side in pixels.
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
+    tile: u32,
+    /// Print counters and phase times as JSON on stdout.
+    #[arg(long)]
+    stats: bool,
+    #[command(flatten)]
+    scene_args: SceneArgs,
+}
+
+#[derive(Args)]
+struct HitsArgs {
+    /// NFF scene file.
+    scene: PathBuf,
+    /// Output file of the dump (required unless --summary).
+    #[arg(short, long, required_unless_present = "summary")]
+    output: Option<PathBuf>,
+    #[command(flatten)]
+    resolution: ResolutionArgs,
+    #[command(flatten)]
+    accel: AccelArgs,
+    /// Print only the number of rays that hit.
+    #[arg(long)]
+    summary: bool,
+    #[command(flatten)]
+    scene_args: SceneArgs,
+}
+
+#[derive(Args)]
+struct InfoArgs {
+    /// NFF scene file.
+    scene: PathBuf,
+    #[command(flatten)]
+    scene_args: SceneArgs,
+}
+
+fn parse_spp(s: &str) -> Result<u32, String> {
+    let n: u32 = s.parse().map_err(|_| format!("expected a square number, found '{s}'"))?;
+    let k = (n as f64).sqrt().round() as u32;
+    if n == 0 || k * k != n {
+        return Err(format!("expected a square number of samples (1, 4, 9, 16, ...), found {n}"));
+    }
+    Ok(n)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => run_render(args),
+        Command::Hits(args) => run_hits(args),
+        Command::Info(args) => run_info(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+type CliResult = Result<(), Box<dyn Error>>;
+
+/// Loads a scene file (or the default scene), printing lenient-mode warnings.
+fn load_scene(path: Option<&Path>, args: &SceneArgs) -> Result<Scene, Box<dyn Error>> {
+    let options = ParseOptions { lenient: args.lenient };
+    let scene = match path {
+        Some(path) => Scene::load(path, &options)?,
+        None => Scene::default_scene(),
+    };
+    for warning in &scene.warnings {
+        eprintln!("{warning}");
+    }
+    Ok(scene)
+}
+
+fn resolution(scene: &Scene, args: &ResolutionArgs) -> (u32, u32) {
+    (
+        args.width.unwrap_or(scene.view.width),
+        args.height.unwrap_or(scene.view.height),
+    )
+}
+
+fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Box<dyn Error>> {
+    Ok(rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0) as usize)
+        .build()?)
+}
+
+/// A progress bar on stderr that appears only when stderr is a terminal and
+/// the work has already taken a second.
+struct Progress {
+    bar: ProgressBar,
+    start: Instant,
+    shown: AtomicBool,
+}
+
+impl Progress {
+    fn new(units: u64, what: &str) -> Progress {
+        let bar = ProgressBar::with_draw_target(Some(units), ProgressDrawTarget::hidden());
+        if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} tiles, {eta} left") {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_message(what.to_string());
+        Progress {
+            bar,
+            start: Instant::now(),
+            shown: AtomicBool::new(false),
+        }
+    }
+
+    fn tick(&self) {
+        self.bar.inc(1);
+        if !self.shown.load(Ordering::Relaxed)
+            && self.start.elapsed().as_secs_f64() > 1.0
+            && std::io::stderr().is_terminal()
+            && !self.shown.swap(true, Ordering::Relaxed)
+        {
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+    }
+}
+
+fn run_render(args: RenderArgs) -> CliResult {
+    let total = Instant::now();
+    let start = Instant::now();
+    let scene = load_scene(args.scene.as_deref(), &args.scene_args)?;
+    let parse_seconds = start.elapsed().as_secs_f64();
+    let (width, height) = resolution(&scene, &args.resolution);
+    let settings = RenderSettings {
+        width,
+        height,
+        spp: args.spp,
+        jitter_seed: args.jitter.then_some(args.seed),
+        max_depth: args.max_depth,
+        tile_pixels: args.tile,
+    };
+    let grid = settings.sample_grid(&scene)?;
+    let pool = thread_pool(args.threads)?;
+    let (output, build_seconds, structure) = pool.install(|| -> Result<_, Box<dyn Error + Send + Sync>> {
+        let start = Instant::now();
+        let accel = accel::build(args.accel.accel, &scene, &BuildOptions::default());
+        let build_seconds = start.elapsed().as_secs_f64();
+        let tiles = grid.tiles(settings.tile_pixels).len() as u64;
+        let progress = Progress::new(2 * tiles, "rendering");
+        let primary = RayByRay { accel: &*accel };
+        let output = render::render(&scene, &*accel, &primary, &settings, &|| progress.tick())?;
+        progress.bar.finish_and_clear();
+        Ok((output, build_seconds, accel.structure()))
+    })
+    .map_err(|e| e as Box<dyn Error>)?;
+    let start = Instant::now();
+    output.image.save(&args.output)?;
+    let write_seconds = start.elapsed().as_secs_f64();
+    if args.stats {
+        let s = &output.stats;
+        let report = json!({
+            "scene": args.scene.as_ref().map_or("<default scene>".to_string(), |p| p.display().to_string()),
+            "accel": args.accel.accel.name(),
+            "width": width,
+            "height": height,
+            "spp": args.spp,
+            "threads": pool.current_num_threads(),
+            "rays": {
+                "primary": s.primary.rays,
+                "shadow": s.shadow.rays,
+                "reflected": s.reflected.rays,
+                "refracted": s.refracted.rays,
+            },
+            "primary_hits": s.primary_hits,
+            "shadow_blocked": s.shadow_blocked,
+            "intersection_tests": s.intersection_tests(),
+            "counters": s,
+            "structure": structure,
+            "seconds": {
+                "parse": parse_seconds,
+                "build": build_seconds,
+                "primary_visibility": output.primary_seconds,
+                "shading": output.shading_seconds,
+                "write": write_seconds,
+                "total": total.elapsed().as_secs_f64(),
+            },
+        });
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    }
+    Ok(())
+}
+
+fn run_hits(args: HitsArgs) -> CliResult {
+    let scene = load_scene(Some(&args.scene), &args.scene_args)?;
+    let (width, height) = resolution(&scene, &args.resolution);
+    let camera = Camera::new(&scene.view, width, height)?;
+    let grid = render::sampling::SampleGrid::new(camera, 1, None);
+    let accel = accel::build(args.accel.accel, &scene, &BuildOptions::default());
+    let hits = octobeam::hits::pixel_hits(&grid, &RayByRay { accel: &*accel });
+    if args.summary {
+        println!("{}", hits.iter().filter(|h| h.is_some()).count());
+    }
+    if let Some(path) = &args.output {
+        std::fs::write(path, octobeam::hits::encode(width, height, &hits))
+            .map_err(|e| format!("{}: cannot write the dump: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn run_info(args: InfoArgs) -> CliResult {
+    let scene = load_scene(Some(&args.scene), &args.scene_args)?;
+    let v = &scene.view;
+    let counts: serde_json::Map<String, serde_json::Value> = scene
+        .counts_by_kind()
+        .into_iter()
+        .map(|(k, n)| (k.to_string(), json!(n)))
+        .collect();
+    let b = &scene.bounds;
+    let report = json!({
+        "scene": args.scene.display().to_string(),
+        "objects": scene.objects.len(),
+        "by_kind": counts,
+        "lights": scene.lights.len(),
+        "materials": scene.materials.len() - 1,
+        "bounds": if b.is_empty() { json!(null) } else { json!({"min": [b.min.x, b.min.y, b.min.z], "max": [b.max.x, b.max.y, b.max.z]}) },
+        "camera": {
+            "from": [v.from.x, v.from.y, v.from.z],
+            "at": [v.at.x, v.at.y, v.at.z],
+            "up": [v.up.x, v.up.y, v.up.z],
+            "angle": v.angle_degrees,
+            "hither": v.hither,
+            "resolution": [v.width, v.height],
+        },
+        "background": [scene.background.x, scene.background.y, scene.background.z],
+    });
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    Ok(())
+}

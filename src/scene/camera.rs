@@ -1,0 +1,187 @@
+//! The exact NFF pinhole camera (`nff.md`, "The camera (exact)").
+//!
+//! A screen point `(x, y)` stands for the direction `d + x r + y u` on the
+//! plane at distance 1 from the eye. Pixel `(i, j)` (column from the left,
+//! row from the top) has its centre at `x = (i - (W-1)/2) p`,
+//! `y = ((H-1)/2 - j) p` with pitch `p = 2 tan(angle/2) / (H-1)`: the centres
+//! of the outer rows span `angle`, pixels are square, and `up` need not be
+//! perpendicular to the view.
+//!
+//! Invariant: every primary ray of every method is made by
+//! [`Camera::primary_ray`], so the same screen point gives the same ray to
+//! the bit wherever it is traced.
+
+use crate::math::{Ray, Vec3};
+use crate::scene::View;
+
+#[derive(Clone, Debug)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub forward: Vec3,
+    pub right: Vec3,
+    pub up: Vec3,
+    pub width: u32,
+    pub height: u32,
+    /// Distance between neighbouring pixel centres on the plane at distance 1.
+    pub pitch: f64,
+}
+
+/// Why a view cannot make a camera.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CameraError {
+    #[error("expected a camera with 'from' different from 'at', found both equal")]
+    FromEqualsAt,
+    #[error("expected an 'up' vector not parallel to the view direction, found a parallel one")]
+    UpParallel,
+    #[error("expected an angle strictly between 0 and 180 degrees, found {0}")]
+    BadAngle(f64),
+    #[error("expected a resolution of at least 1x1, found {0}x{1}")]
+    ZeroResolution(u32, u32),
+}
+
+impl Camera {
+    /// The camera of `view`, at `width x height` pixels.
+    pub fn new(view: &View, width: u32, height: u32) -> Result<Camera, CameraError> {
+        if width == 0 || height == 0 {
+            return Err(CameraError::ZeroResolution(width, height));
+        }
+        if !(view.angle_degrees > 0.0 && view.angle_degrees < 180.0) {
+            return Err(CameraError::BadAngle(view.angle_degrees));
+        }
+        let view_dir = view.at - view.from;
+        if view_dir.length() == 0.0 {
+            return Err(CameraError::FromEqualsAt);
+        }
+        let forward = view_dir.normalize();
+        let side = forward.cross(view.up);
+        if side.length() <= 1e-12 * view.up.length() || !side.is_finite() {
+            return Err(CameraError::UpParallel);
+        }
+        let right = side.normalize();
+        let up = right.cross(forward);
+        let span = 2.0 * (view.angle_degrees.to_radians() / 2.0).tan();
+        let gaps = if height > 1 { height - 1 } else { width.max(2) - 1 };
+        Ok(Camera {
+            eye: view.from,
+            forward,
+            right,
+            up,
+            width,
+            height,
+            pitch: span / gaps as f64,
+        })
+    }
+
+    /// The camera at the view's own resolution.
+    pub fn from_view(view: &View) -> Result<Camera, CameraError> {
+        Camera::new(view, view.width, view.height)
+    }
+
+    /// The screen point of the centre of pixel `(i, j)`.
+    pub fn pixel_centre(&self, i: u32, j: u32) -> (f64, f64) {
+        self.lattice_point(i as f64 + 0.5, j as f64 + 0.5, 1)
+    }
+
+    /// The screen point at lattice position `(a, b)` of a lattice refined `k`
+    /// times per pixel, where `a` counts sub-pixel columns from the left edge
+    /// of the image and `b` sub-pixel rows from the top edge (so pixel
+    /// centres of the unrefined lattice are at `i + 0.5`).
+    pub fn lattice_point(&self, a: f64, b: f64, k: u32) -> (f64, f64) {
+        let k = k as f64;
+        let x = (a / k - self.width as f64 / 2.0) * self.pitch;
+        let y = (self.height as f64 / 2.0 - b / k) * self.pitch;
+        (x, y)
+    }
+
+    /// Direction (not normalised) of the screen point `(x, y)`.
+    pub fn direction(&self, x: f64, y: f64) -> Vec3 {
+        self.forward + self.right * x + self.up * y
+    }
+
+    /// The primary ray through screen point `(x, y)`: from the eye, unit
+    /// direction, `t` in `(0, inf)`.
+    pub fn primary_ray(&self, x: f64, y: f64) -> Ray {
+        Ray::new(self.eye, self.direction(x, y), 0.0, f64::INFINITY)
+    }
+
+    /// The screen point of a direction, or `None` when it does not point forward.
+    pub fn project_direction(&self, dir: Vec3) -> Option<(f64, f64)> {
+        let depth = dir.dot(self.forward);
+        (depth > 0.0).then(|| (dir.dot(self.right) / depth, dir.dot(self.up) / depth))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn view(w: u32, h: u32) -> View {
+        View {
+            from: Vec3::new(0.0, 0.0, 0.0),
+            at: Vec3::new(0.0, 1.0, 0.0),
+            up: Vec3::new(0.0, 0.0, 1.0),
+            angle_degrees: 90.0,
+            hither: 1.0,
+            width: w,
+            height: h,
+        }
+    }
+
+    fn close(a: Vec3, b: Vec3) -> bool {
+        (a - b).length() < 1e-12
+    }
+
+    #[test]
+    fn corner_and_centre_rays_by_hand() {
+        // Looking along +y with z up: right is +x. With angle 90 and 3x3 pixels
+        // the outer row centres are at 45 degrees: tan(45) = 1 at distance 1.
+        let c = Camera::from_view(&view(3, 3)).unwrap();
+        assert!((c.pitch - 1.0).abs() < 1e-15);
+        let (x, y) = c.pixel_centre(1, 1);
+        assert_eq!((x, y), (0.0, 0.0));
+        assert!(close(c.primary_ray(x, y).dir, Vec3::new(0.0, 1.0, 0.0)));
+        let (x, y) = c.pixel_centre(0, 0);
+        let top_left = Vec3::new(-1.0, 1.0, 1.0).normalize();
+        assert!(close(c.primary_ray(x, y).dir, top_left));
+        let (x, y) = c.pixel_centre(2, 2);
+        assert!(close(c.primary_ray(x, y).dir, Vec3::new(1.0, 1.0, -1.0).normalize()));
+    }
+
+    #[test]
+    fn non_square_keeps_square_pixels_and_angle_on_rows() {
+        let c = Camera::from_view(&view(5, 3)).unwrap();
+        assert!((c.pitch - 1.0).abs() < 1e-15);
+        let (x, _) = c.pixel_centre(0, 1);
+        assert_eq!(x, -2.0);
+    }
+
+    #[test]
+    fn up_not_perpendicular_is_made_perpendicular() {
+        let mut v = view(3, 3);
+        v.up = Vec3::new(0.0, 1.0, 1.0);
+        let c = Camera::from_view(&v).unwrap();
+        assert!(close(c.up, Vec3::new(0.0, 0.0, 1.0)));
+    }
+
+    #[test]
+    fn invalid_views() {
+        let mut v = view(3, 3);
+        v.up = Vec3::new(0.0, 2.0, 0.0);
+        assert_eq!(Camera::from_view(&v).unwrap_err(), CameraError::UpParallel);
+        let mut v = view(3, 3);
+        v.at = v.from;
+        assert_eq!(Camera::from_view(&v).unwrap_err(), CameraError::FromEqualsAt);
+        let mut v = view(3, 3);
+        v.angle_degrees = 180.0;
+        assert_eq!(Camera::from_view(&v).unwrap_err(), CameraError::BadAngle(180.0));
+        assert_eq!(Camera::new(&view(3, 3), 0, 3).unwrap_err(), CameraError::ZeroResolution(0, 3));
+    }
+
+    #[test]
+    fn supersample_lattice_refines_pixel_squares() {
+        let c = Camera::from_view(&view(3, 3)).unwrap();
+        // 2x2 sub-samples of pixel (1,1) sit at +-p/4 around its centre.
+        let (x, y) = c.lattice_point(2.0 + 0.5, 2.0 + 0.5, 2);
+        assert_eq!((x, y), (-0.25, 0.25));
+    }
+}

@@ -1,0 +1,124 @@
+//! Scenes: objects in file order, their materials, point lights, the
+//! background and the view, as NFF describes them (`nff.md`).
+//!
+//! Invariants: `objects`, `object_material` have the same length and an
+//! object's ordinal is its index (file order over `s`, `p`, `pp`, `c`); every
+//! material index is valid; every light has a colour (NFF's uncoloured lights
+//! get `1/sqrt(lights)` white); `bounds` is the union of the objects' boxes
+//! (empty for an empty scene).
+
+mod camera;
+pub mod nff;
+
+pub use camera::{Camera, CameraError};
+pub use nff::{ParseError, ParseErrorKind, ParseOptions, SceneError};
+
+use crate::geometry::Primitive;
+use crate::math::{Aabb, Vec3};
+
+/// An NFF `f` material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub colour: Vec3,
+    pub diffuse: f64,
+    pub specular: f64,
+    pub shine: f64,
+    pub transmittance: f64,
+    pub ior: f64,
+}
+
+impl Default for Material {
+    /// The material of objects that come before any `f`: white, diffuse.
+    fn default() -> Material {
+        Material {
+            colour: Vec3::ONE,
+            diffuse: 1.0,
+            specular: 0.0,
+            shine: 1.0,
+            transmittance: 0.0,
+            ior: 1.0,
+        }
+    }
+}
+
+/// A point light.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    pub position: Vec3,
+    pub colour: Vec3,
+}
+
+/// The `v` entity as written in the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct View {
+    pub from: Vec3,
+    pub at: Vec3,
+    pub up: Vec3,
+    pub angle_degrees: f64,
+    pub hither: f64,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// A parsed scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub objects: Vec<Primitive>,
+    pub object_material: Vec<u32>,
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    pub background: Vec3,
+    pub view: View,
+    pub bounds: Aabb,
+    /// Messages about objects skipped in lenient mode, each naming its line.
+    pub warnings: Vec<String>,
+}
+
+/// The built-in default scene, rendered when no scene file is given.
+pub const DEFAULT_SCENE_NFF: &str = include_str!("default.nff");
+
+impl Scene {
+    /// Parses the built-in default scene.
+    pub fn default_scene() -> Scene {
+        nff::parse(DEFAULT_SCENE_NFF.as_bytes(), "<default scene>", &ParseOptions::default())
+            .unwrap_or_else(|e| unreachable!("the built-in scene is valid NFF: {e}"))
+    }
+
+    /// Reads and parses an NFF file.
+    pub fn load(path: &std::path::Path, options: &ParseOptions) -> Result<Scene, SceneError> {
+        let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Ok(nff::parse(&bytes, &path.display().to_string(), options)?)
+    }
+
+    pub fn material_of(&self, object: u32) -> &Material {
+        &self.materials[self.object_material[object as usize] as usize]
+    }
+
+    /// The distance by which secondary rays start past their origin surface:
+    /// relative to the scene's size, never a fixed epsilon.
+    pub fn ray_offset(&self) -> f64 {
+        let scale = self
+            .bounds
+            .diagonal()
+            .max((self.view.from - self.bounds.centre()).length());
+        if scale.is_finite() && scale > 0.0 {
+            scale * 1e-9
+        } else {
+            1e-9
+        }
+    }
+
+    /// Object counts by primitive kind, in a stable order.
+    pub fn counts_by_kind(&self) -> Vec<(&'static str, usize)> {
+        let mut counts = vec![("spheres", 0), ("polygons", 0), ("patches", 0), ("cones", 0)];
+        for o in &self.objects {
+            if let Some(entry) = counts.iter_mut().find(|(k, _)| *k == o.kind_name()) {
+                entry.1 += 1;
+            }
+        }
+        counts
+    }
+}

@@ -1,0 +1,95 @@
+//! Trace counters, kept per thread and merged once per tile (pbrt's habit):
+//! plain integers in structs passed by `&mut`, added with `AddAssign` after a
+//! parallel fold, so traversal never touches an atomic or a global.
+
+use serde::Serialize;
+use std::ops::AddAssign;
+
+/// What the rays of one kind cost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct RayCounters {
+    /// Rays traced.
+    pub rays: u64,
+    /// Ray–object intersection tests.
+    pub intersection_tests: u64,
+    /// Steps of a traversal: cells, nodes or leaves entered.
+    pub traversal_steps: u64,
+    /// Leaves (octree) or cells (grid) visited.
+    pub leaves_visited: u64,
+    /// Of those, leaves that held no object.
+    pub empty_leaves_visited: u64,
+    /// Neighbour look-ups (octree ray-by-ray methods).
+    pub neighbour_lookups: u64,
+    /// Tree levels climbed by Samet's neighbour finder.
+    pub levels_climbed: u64,
+    /// Hierarchy nodes visited (BVH).
+    pub node_visits: u64,
+    /// Ray–box slab tests (BVH).
+    pub box_tests: u64,
+}
+
+impl AddAssign for RayCounters {
+    fn add_assign(&mut self, o: RayCounters) {
+        self.rays += o.rays;
+        self.intersection_tests += o.intersection_tests;
+        self.traversal_steps += o.traversal_steps;
+        self.leaves_visited += o.leaves_visited;
+        self.empty_leaves_visited += o.empty_leaves_visited;
+        self.neighbour_lookups += o.neighbour_lookups;
+        self.levels_climbed += o.levels_climbed;
+        self.node_visits += o.node_visits;
+        self.box_tests += o.box_tests;
+    }
+}
+
+/// The kinds of rays a Whitted ray tracer shoots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RayKind {
+    Primary,
+    Shadow,
+    Reflected,
+    Refracted,
+}
+
+/// All counters of a render.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct TraceStats {
+    pub primary: RayCounters,
+    pub shadow: RayCounters,
+    pub reflected: RayCounters,
+    pub refracted: RayCounters,
+    /// Primary samples whose first hit is an object.
+    pub primary_hits: u64,
+    /// Shadow rays that found a blocker.
+    pub shadow_blocked: u64,
+}
+
+impl TraceStats {
+    pub fn counters(&mut self, kind: RayKind) -> &mut RayCounters {
+        match kind {
+            RayKind::Primary => &mut self.primary,
+            RayKind::Shadow => &mut self.shadow,
+            RayKind::Reflected => &mut self.reflected,
+            RayKind::Refracted => &mut self.refracted,
+        }
+    }
+
+    /// Intersection tests over all ray kinds.
+    pub fn intersection_tests(&self) -> u64 {
+        self.primary.intersection_tests
+            + self.shadow.intersection_tests
+            + self.reflected.intersection_tests
+            + self.refracted.intersection_tests
+    }
+}
+
+impl AddAssign for TraceStats {
+    fn add_assign(&mut self, o: TraceStats) {
+        self.primary += o.primary;
+        self.shadow += o.shadow;
+        self.reflected += o.reflected;
+        self.refracted += o.refracted;
+        self.primary_hits += o.primary_hits;
+        self.shadow_blocked += o.shadow_blocked;
+    }
+}
