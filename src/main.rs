@@ -15,7 +15,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "octobeam", version, about = "Whitted ray tracing with beams through an octree, and every classic accelerator side by side")]
+#[command(
+    name = "octobeam",
+    version,
+    about = "Whitted ray tracing with beams through an octree, and every classic accelerator side by side"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -29,6 +33,8 @@ enum Command {
     Hits(HitsArgs),
     /// Print counts by primitive kind, lights, materials, bounding box and camera.
     Info(InfoArgs),
+    /// Build an accelerator and print its structure report as JSON.
+    Stats(StatsArgs),
 }
 
 #[derive(Args)]
@@ -53,6 +59,18 @@ struct AccelArgs {
     /// Acceleration method.
     #[arg(long, value_enum, default_value_t = AccelKind::Brute)]
     accel: AccelKind,
+    #[command(flatten)]
+    build: BuildArgs,
+}
+
+/// Options of the accelerators' builders.
+#[derive(Args)]
+struct BuildArgs {}
+
+impl BuildArgs {
+    fn options(&self) -> BuildOptions {
+        BuildOptions::default()
+    }
 }
 
 #[derive(Args)]
@@ -110,6 +128,16 @@ struct HitsArgs {
 }
 
 #[derive(Args)]
+struct StatsArgs {
+    /// NFF scene file.
+    scene: PathBuf,
+    #[command(flatten)]
+    accel: AccelArgs,
+    #[command(flatten)]
+    scene_args: SceneArgs,
+}
+
+#[derive(Args)]
 struct InfoArgs {
     /// NFF scene file.
     scene: PathBuf,
@@ -118,10 +146,14 @@ struct InfoArgs {
 }
 
 fn parse_spp(s: &str) -> Result<u32, String> {
-    let n: u32 = s.parse().map_err(|_| format!("expected a square number, found '{s}'"))?;
+    let n: u32 = s
+        .parse()
+        .map_err(|_| format!("expected a square number, found '{s}'"))?;
     let k = (n as f64).sqrt().round() as u32;
     if n == 0 || k * k != n {
-        return Err(format!("expected a square number of samples (1, 4, 9, 16, ...), found {n}"));
+        return Err(format!(
+            "expected a square number of samples (1, 4, 9, 16, ...), found {n}"
+        ));
     }
     Ok(n)
 }
@@ -132,6 +164,7 @@ fn main() -> ExitCode {
         Command::Render(args) => run_render(args),
         Command::Hits(args) => run_hits(args),
         Command::Info(args) => run_info(args),
+        Command::Stats(args) => run_stats(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -146,7 +179,9 @@ type CliResult = Result<(), Box<dyn Error>>;
 
 /// Loads a scene file (or the default scene), printing lenient-mode warnings.
 fn load_scene(path: Option<&Path>, args: &SceneArgs) -> Result<Scene, Box<dyn Error>> {
-    let options = ParseOptions { lenient: args.lenient };
+    let options = ParseOptions {
+        lenient: args.lenient,
+    };
     let scene = match path {
         Some(path) => Scene::load(path, &options)?,
         None => Scene::default_scene(),
@@ -181,7 +216,9 @@ struct Progress {
 impl Progress {
     fn new(units: u64, what: &str) -> Progress {
         let bar = ProgressBar::with_draw_target(Some(units), ProgressDrawTarget::hidden());
-        if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} tiles, {eta} left") {
+        if let Ok(style) =
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} tiles, {eta} left")
+        {
             bar.set_style(style.progress_chars("=> "));
         }
         bar.set_message(what.to_string());
@@ -220,18 +257,19 @@ fn run_render(args: RenderArgs) -> CliResult {
     };
     let grid = settings.sample_grid(&scene)?;
     let pool = thread_pool(args.threads)?;
-    let (output, build_seconds, structure) = pool.install(|| -> Result<_, Box<dyn Error + Send + Sync>> {
-        let start = Instant::now();
-        let accel = accel::build(args.accel.accel, &scene, &BuildOptions::default());
-        let build_seconds = start.elapsed().as_secs_f64();
-        let tiles = grid.tiles(settings.tile_pixels).len() as u64;
-        let progress = Progress::new(2 * tiles, "rendering");
-        let primary = RayByRay { accel: &*accel };
-        let output = render::render(&scene, &*accel, &primary, &settings, &|| progress.tick())?;
-        progress.bar.finish_and_clear();
-        Ok((output, build_seconds, accel.structure()))
-    })
-    .map_err(|e| e as Box<dyn Error>)?;
+    let (output, build_seconds, structure) = pool
+        .install(|| -> Result<_, Box<dyn Error + Send + Sync>> {
+            let start = Instant::now();
+            let accel = accel::build(args.accel.accel, &scene, &args.accel.build.options());
+            let build_seconds = start.elapsed().as_secs_f64();
+            let tiles = grid.tiles(settings.tile_pixels).len() as u64;
+            let progress = Progress::new(2 * tiles, "rendering");
+            let primary = RayByRay { accel: &*accel };
+            let output = render::render(&scene, &*accel, &primary, &settings, &|| progress.tick())?;
+            progress.bar.finish_and_clear();
+            Ok((output, build_seconds, accel.structure()))
+        })
+        .map_err(|e| e as Box<dyn Error>)?;
     let start = Instant::now();
     output.image.save(&args.output)?;
     let write_seconds = start.elapsed().as_secs_f64();
@@ -264,7 +302,7 @@ fn run_render(args: RenderArgs) -> CliResult {
                 "total": total.elapsed().as_secs_f64(),
             },
         });
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        print_json(&report)?;
     }
     Ok(())
 }
@@ -274,10 +312,10 @@ fn run_hits(args: HitsArgs) -> CliResult {
     let (width, height) = resolution(&scene, &args.resolution);
     let camera = Camera::new(&scene.view, width, height)?;
     let grid = render::sampling::SampleGrid::new(camera, 1, None);
-    let accel = accel::build(args.accel.accel, &scene, &BuildOptions::default());
+    let accel = accel::build(args.accel.accel, &scene, &args.accel.build.options());
     let hits = octobeam::hits::pixel_hits(&grid, &RayByRay { accel: &*accel });
     if args.summary {
-        println!("{}", hits.iter().filter(|h| h.is_some()).count());
+        print_line(&hits.iter().filter(|h| h.is_some()).count().to_string())?;
     }
     if let Some(path) = &args.output {
         std::fs::write(path, octobeam::hits::encode(width, height, &hits))
@@ -312,6 +350,31 @@ fn run_info(args: InfoArgs) -> CliResult {
         },
         "background": [scene.background.x, scene.background.y, scene.background.z],
     });
-    println!("{}", serde_json::to_string_pretty(&report)?);
-    Ok(())
+    print_json(&report)
+}
+
+fn run_stats(args: StatsArgs) -> CliResult {
+    let scene = load_scene(Some(&args.scene), &args.scene_args)?;
+    let start = Instant::now();
+    let accel = accel::build(args.accel.accel, &scene, &args.accel.build.options());
+    let build_seconds = start.elapsed().as_secs_f64();
+    let mut report = accel.structure();
+    if let Some(map) = report.as_object_mut() {
+        map.insert("accel".into(), json!(args.accel.accel.name()));
+        map.insert("build_seconds".into(), json!(build_seconds));
+    }
+    print_json(&report)
+}
+
+/// Prints a line on stdout; a closed pipe (`octobeam ... | head`) is not an error.
+fn print_line(text: &str) -> CliResult {
+    use std::io::Write;
+    match writeln!(std::io::stdout().lock(), "{text}") {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => Ok(other?),
+    }
+}
+
+fn print_json(value: &serde_json::Value) -> CliResult {
+    print_line(&serde_json::to_string_pretty(value)?)
 }

@@ -267,7 +267,10 @@ impl Aabb {
 
     /// The box grown by `margin` on every side.
     pub fn expanded(&self, margin: f64) -> Aabb {
-        Aabb::new(self.min - Vec3::splat(margin), self.max + Vec3::splat(margin))
+        Aabb::new(
+            self.min - Vec3::splat(margin),
+            self.max + Vec3::splat(margin),
+        )
     }
 
     /// Slab test (Kay & Kajiya 1986): the parameter interval `[t_enter, t_exit]`
@@ -306,17 +309,34 @@ mod tests {
     #[test]
     fn slab_axis_parallel_ray_on_face_plane_has_no_nan() {
         let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
-        let r = Ray::new(Vec3::new(0.0, 0.5, -1.0), Vec3::new(0.0, 0.0, 1.0), 0.0, f64::INFINITY);
-        let (t0, t1) = b.slab(&r).expect("ray along the x = 0 face hits the closed box");
+        let r = Ray::new(
+            Vec3::new(0.0, 0.5, -1.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            0.0,
+            f64::INFINITY,
+        );
+        let (t0, t1) = b
+            .slab(&r)
+            .expect("ray along the x = 0 face hits the closed box");
         assert_eq!((t0, t1), (1.0, 2.0));
     }
 
     #[test]
     fn slab_miss_and_behind() {
         let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
-        let miss = Ray::new(Vec3::new(2.0, 2.0, -1.0), Vec3::new(0.0, 0.0, 1.0), 0.0, f64::INFINITY);
+        let miss = Ray::new(
+            Vec3::new(2.0, 2.0, -1.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            0.0,
+            f64::INFINITY,
+        );
         assert!(b.slab(&miss).is_none());
-        let behind = Ray::new(Vec3::new(0.5, 0.5, 2.0), Vec3::new(0.0, 0.0, 1.0), 0.0, f64::INFINITY);
+        let behind = Ray::new(
+            Vec3::new(0.5, 0.5, 2.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            0.0,
+            f64::INFINITY,
+        );
         assert!(b.slab(&behind).is_none());
     }
 

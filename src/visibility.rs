@@ -14,7 +14,13 @@ pub trait PrimaryVisibility: Sync {
     /// Writes the first hit of every sample of `tile` into `hits` (in the
     /// tile's sample order, `hits.len() == tile.len()`), counting traversal work into `stats` (the
     /// caller counts the rays and the hits).
-    fn first_hits(&self, grid: &SampleGrid, tile: &Tile, hits: &mut [Option<Hit>], stats: &mut TraceStats);
+    fn first_hits(
+        &self,
+        grid: &SampleGrid,
+        tile: &Tile,
+        hits: &mut [Option<Hit>],
+        stats: &mut TraceStats,
+    );
 }
 
 /// Primary visibility one ray at a time through an accelerator.
@@ -23,7 +29,13 @@ pub struct RayByRay<'a> {
 }
 
 impl PrimaryVisibility for RayByRay<'_> {
-    fn first_hits(&self, grid: &SampleGrid, tile: &Tile, hits: &mut [Option<Hit>], stats: &mut TraceStats) {
+    fn first_hits(
+        &self,
+        grid: &SampleGrid,
+        tile: &Tile,
+        hits: &mut [Option<Hit>],
+        stats: &mut TraceStats,
+    ) {
         for ((a, b), slot) in tile.cells().zip(hits.iter_mut()) {
             *slot = self.accel.intersect(&grid.ray(a, b), &mut stats.primary);
         }

@@ -26,7 +26,10 @@ impl Accelerator for BruteForce<'_> {
         for (index, object) in self.objects.iter().enumerate() {
             counters.intersection_tests += 1;
             if let Some(t) = object.intersect(&ray) {
-                best = Some(Hit { t, object: index as u32 });
+                best = Some(Hit {
+                    t,
+                    object: index as u32,
+                });
                 ray.t_max = t;
             }
         }

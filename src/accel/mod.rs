@@ -87,7 +87,10 @@ impl std::str::FromStr for AccelKind {
             .find(|k| k.name() == s)
             .ok_or_else(|| {
                 let names: Vec<&str> = AccelKind::all().iter().map(|k| k.name()).collect();
-                format!("unknown accelerator '{s}', expected one of: {}", names.join(", "))
+                format!(
+                    "unknown accelerator '{s}', expected one of: {}",
+                    names.join(", ")
+                )
             })
     }
 }
@@ -97,7 +100,11 @@ impl std::str::FromStr for AccelKind {
 pub struct BuildOptions {}
 
 /// Builds the accelerator `kind` over `scene`'s objects.
-pub fn build<'s>(kind: AccelKind, scene: &'s Scene, _options: &BuildOptions) -> Box<dyn Accelerator + 's> {
+pub fn build<'s>(
+    kind: AccelKind,
+    scene: &'s Scene,
+    _options: &BuildOptions,
+) -> Box<dyn Accelerator + 's> {
     match kind {
         AccelKind::Brute => Box::new(BruteForce::new(&scene.objects)),
     }

@@ -33,7 +33,12 @@ pub enum ConeDefect {
 }
 
 impl Cone {
-    pub fn new(base: Vec3, base_radius: f64, apex: Vec3, apex_radius: f64) -> Result<Cone, ConeDefect> {
+    pub fn new(
+        base: Vec3,
+        base_radius: f64,
+        apex: Vec3,
+        apex_radius: f64,
+    ) -> Result<Cone, ConeDefect> {
         if (base_radius < 0.0 && apex_radius > 0.0) || (base_radius > 0.0 && apex_radius < 0.0) {
             return Err(ConeDefect::MixedSigns);
         }
@@ -121,7 +126,10 @@ mod tests {
             .intersect(&ray(Vec3::new(-5.0, 0.0, 3.0), Vec3::new(1.0, 0.0, 0.0)))
             .is_none());
         // Origin inside: the far wall.
-        assert_eq!(c.intersect(&ray(Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.0, 1.0, 0.0))), Some(1.0));
+        assert_eq!(
+            c.intersect(&ray(Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.0, 1.0, 0.0))),
+            Some(1.0)
+        );
         // Along the axis through the open ends: never meets the wall.
         assert!(c
             .intersect(&ray(Vec3::new(0.0, 0.0, -1.0), Vec3::new(0.0, 0.0, 1.0)))
@@ -135,7 +143,9 @@ mod tests {
     #[test]
     fn cone_hit_and_grazing() {
         let c = Cone::new(Vec3::ZERO, 1.0, Vec3::new(0.0, 0.0, 1.0), 0.0).unwrap();
-        let t = c.intersect(&ray(Vec3::new(-5.0, 0.0, 0.5), Vec3::new(1.0, 0.0, 0.0))).unwrap();
+        let t = c
+            .intersect(&ray(Vec3::new(-5.0, 0.0, 0.5), Vec3::new(1.0, 0.0, 0.0)))
+            .unwrap();
         assert!((t - 4.5).abs() < 1e-12);
         let n = c.normal_at(Vec3::new(-0.5, 0.0, 0.5));
         assert!(n.x < 0.0 && n.z > 0.0);
@@ -146,9 +156,18 @@ mod tests {
 
     #[test]
     fn defects() {
-        assert_eq!(Cone::new(Vec3::ZERO, 1.0, Vec3::ZERO, 1.0).unwrap_err(), ConeDefect::BaseIsApex);
-        assert_eq!(Cone::new(Vec3::ZERO, 0.0, Vec3::ONE, 0.0).unwrap_err(), ConeDefect::ZeroRadii);
-        assert_eq!(Cone::new(Vec3::ZERO, -1.0, Vec3::ONE, 1.0).unwrap_err(), ConeDefect::MixedSigns);
+        assert_eq!(
+            Cone::new(Vec3::ZERO, 1.0, Vec3::ZERO, 1.0).unwrap_err(),
+            ConeDefect::BaseIsApex
+        );
+        assert_eq!(
+            Cone::new(Vec3::ZERO, 0.0, Vec3::ONE, 0.0).unwrap_err(),
+            ConeDefect::ZeroRadii
+        );
+        assert_eq!(
+            Cone::new(Vec3::ZERO, -1.0, Vec3::ONE, 1.0).unwrap_err(),
+            ConeDefect::MixedSigns
+        );
     }
 
     #[test]
@@ -157,7 +176,10 @@ mod tests {
         let b = c.bounds();
         for i in 0..100 {
             let phi = i as f64 * 0.0628;
-            let r = ray(Vec3::new(phi.cos() * 5.0, phi.sin() * 5.0, 0.5), Vec3::new(-phi.cos(), -phi.sin(), 0.01));
+            let r = ray(
+                Vec3::new(phi.cos() * 5.0, phi.sin() * 5.0, 0.5),
+                Vec3::new(-phi.cos(), -phi.sin(), 0.01),
+            );
             if let Some(t) = c.intersect(&r) {
                 assert!(b.expanded(1e-9).contains(r.at(t)));
             }

@@ -40,7 +40,10 @@ pub enum PolygonDefect {
 impl Polygon {
     /// A polygon over `vertices` (counter-clockwise seen from the front), with
     /// optional per-vertex normals for a patch.
-    pub fn new(vertices: Vec<Vec3>, vertex_normals: Option<Vec<Vec3>>) -> Result<Polygon, PolygonDefect> {
+    pub fn new(
+        vertices: Vec<Vec3>,
+        vertex_normals: Option<Vec<Vec3>>,
+    ) -> Result<Polygon, PolygonDefect> {
         let newell = newell_normal(&vertices);
         let bounds = Aabb::from_points(vertices.iter().copied());
         let scale = bounds.diagonal();
@@ -132,7 +135,12 @@ impl Polygon {
         let p = (point[self.u_axis], point[self.v_axis]);
         let mut best = (f64::NEG_INFINITY, Vec3::ZERO);
         for tri in &self.triangles {
-            let w = barycentric(p, self.projected[tri[0]], self.projected[tri[1]], self.projected[tri[2]]);
+            let w = barycentric(
+                p,
+                self.projected[tri[0]],
+                self.projected[tri[1]],
+                self.projected[tri[2]],
+            );
             let worst = w[0].min(w[1]).min(w[2]);
             if worst > best.0 {
                 let n = normals[tri[0]] * w[0] + normals[tri[1]] * w[1] + normals[tri[2]] * w[2];
@@ -173,7 +181,11 @@ fn barycentric(p: (f64, f64), a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> [f
     if area == 0.0 {
         return [f64::NEG_INFINITY; 3];
     }
-    [cross2(p, b, c) / area, cross2(a, p, c) / area, cross2(a, b, p) / area]
+    [
+        cross2(p, b, c) / area,
+        cross2(a, p, c) / area,
+        cross2(a, b, p) / area,
+    ]
 }
 
 /// Ear clipping of a simple 2D polygon into `n - 2` triangles.
@@ -237,7 +249,10 @@ mod tests {
         let p = square();
         let down = Vec3::new(0.0, 0.0, -1.0);
         assert_eq!(p.intersect(&ray(Vec3::new(0.5, 0.5, 2.0), down)), Some(2.0));
-        assert_eq!(p.intersect(&ray(Vec3::new(0.5, 0.5, -2.0), -down)), Some(2.0));
+        assert_eq!(
+            p.intersect(&ray(Vec3::new(0.5, 0.5, -2.0), -down)),
+            Some(2.0)
+        );
         assert!(p.intersect(&ray(Vec3::new(1.5, 0.5, 2.0), down)).is_none());
         // A ray in a direction parallel to the plane never hits.
         assert!(p
@@ -252,10 +267,19 @@ mod tests {
     fn concave_polygon_notch_is_empty() {
         // A "U": the notch between the arms must not be hit (a fan from vertex 0 would hit it).
         let u = Polygon::new(
-            [(0.0, 0.0), (3.0, 0.0), (3.0, 3.0), (2.0, 3.0), (2.0, 1.0), (1.0, 1.0), (1.0, 3.0), (0.0, 3.0)]
-                .iter()
-                .map(|&(x, y)| Vec3::new(x, y, 0.0))
-                .collect(),
+            [
+                (0.0, 0.0),
+                (3.0, 0.0),
+                (3.0, 3.0),
+                (2.0, 3.0),
+                (2.0, 1.0),
+                (1.0, 1.0),
+                (1.0, 3.0),
+                (0.0, 3.0),
+            ]
+            .iter()
+            .map(|&(x, y)| Vec3::new(x, y, 0.0))
+            .collect(),
             None,
         )
         .unwrap();
@@ -267,14 +291,29 @@ mod tests {
 
     #[test]
     fn zero_area_is_a_defect() {
-        let line = vec![Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0), Vec3::new(2.0, 0.0, 0.0)];
-        assert_eq!(Polygon::new(line, None).unwrap_err(), PolygonDefect::ZeroArea);
+        let line = vec![
+            Vec3::ZERO,
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+        ];
+        assert_eq!(
+            Polygon::new(line, None).unwrap_err(),
+            PolygonDefect::ZeroArea
+        );
     }
 
     #[test]
     fn patch_normals_interpolate() {
-        let v = vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
-        let n = vec![Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 0.0, 1.0)];
+        let v = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
+        let n = vec![
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(1.0, 0.0, 1.0),
+            Vec3::new(0.0, 0.0, 1.0),
+        ];
         let p = Polygon::new(v, Some(n)).unwrap();
         assert_eq!(p.normal_at(Vec3::ZERO), Vec3::new(0.0, 0.0, 1.0));
         let mid = p.normal_at(Vec3::new(0.5, 0.0, 0.0));
@@ -283,10 +322,22 @@ mod tests {
 
     #[test]
     fn ear_clipping_concave_gives_n_minus_two_inside_triangles() {
-        let pts = [(0.0, 0.0), (3.0, 0.0), (3.0, 3.0), (2.0, 3.0), (2.0, 1.0), (1.0, 1.0), (1.0, 3.0), (0.0, 3.0)];
+        let pts = [
+            (0.0, 0.0),
+            (3.0, 0.0),
+            (3.0, 3.0),
+            (2.0, 3.0),
+            (2.0, 1.0),
+            (1.0, 1.0),
+            (1.0, 3.0),
+            (0.0, 3.0),
+        ];
         let tris = ear_clip(&pts);
         assert_eq!(tris.len(), pts.len() - 2);
-        let total: f64 = tris.iter().map(|t| cross2(pts[t[0]], pts[t[1]], pts[t[2]]) / 2.0).sum();
+        let total: f64 = tris
+            .iter()
+            .map(|t| cross2(pts[t[0]], pts[t[1]], pts[t[2]]) / 2.0)
+            .sum();
         assert!((total - 7.0).abs() < 1e-12);
     }
 }

@@ -20,9 +20,15 @@ pub struct Image {
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
     #[error("{path}: cannot write the image: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path}: cannot encode the PNG: {source}")]
-    Png { path: String, source: png::EncodingError },
+    Png {
+        path: String,
+        source: png::EncodingError,
+    },
 }
 
 impl Image {
@@ -68,7 +74,9 @@ impl Image {
             encoder.set_depth(png::BitDepth::Eight);
             encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
             let mut writer = encoder.write_header().map_err(png_error)?;
-            writer.write_image_data(&self.to_rgb8()).map_err(png_error)?;
+            writer
+                .write_image_data(&self.to_rgb8())
+                .map_err(png_error)?;
             writer.finish().map_err(png_error)?;
         }
         out.flush().map_err(io)

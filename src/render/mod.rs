@@ -63,13 +63,16 @@ pub struct RenderOutput {
     pub shading_seconds: f64,
 }
 
+/// A tile with the first hit of each of its samples, in the tile's sample order.
+pub type TileHits = (Tile, Vec<Option<Hit>>);
+
 /// The first hits of every tile of `grid`, in tile order, with their counters.
 pub fn trace_primary(
     grid: &SampleGrid,
     primary: &dyn PrimaryVisibility,
     tile_pixels: u32,
     progress: &(dyn Fn() + Sync),
-) -> (Vec<(Tile, Vec<Option<Hit>>)>, TraceStats) {
+) -> (Vec<TileHits>, TraceStats) {
     let traced: Vec<(Tile, Vec<Option<Hit>>, TraceStats)> = grid
         .tiles(tile_pixels)
         .into_par_iter()
@@ -130,7 +133,10 @@ pub fn render(
         stats += tile_stats;
         let tile_w = tile.width() / k;
         for (n, colour) in pixels.into_iter().enumerate() {
-            let (i, j) = (tile.a0 / k + n as u32 % tile_w, tile.b0 / k + n as u32 / tile_w);
+            let (i, j) = (
+                tile.a0 / k + n as u32 % tile_w,
+                tile.b0 / k + n as u32 / tile_w,
+            );
             image.pixels[(j * settings.width + i) as usize] = colour * weight;
         }
     }

@@ -91,7 +91,8 @@ impl SampleGrid {
     /// The screen point of the sample in cell `(a, b)`.
     pub fn screen_point(&self, a: u32, b: u32) -> (f64, f64) {
         let (da, db) = self.offset(a, b);
-        self.camera.lattice_point(a as f64 + da, b as f64 + db, self.k)
+        self.camera
+            .lattice_point(a as f64 + da, b as f64 + db, self.k)
     }
 
     /// The primary ray of the sample in cell `(a, b)`.

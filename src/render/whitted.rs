@@ -54,7 +54,11 @@ impl<'a> Whitted<'a> {
         let point = ray.at(hit.t);
         let surface_normal = self.scene.objects[hit.object as usize].normal_at(point);
         let entering = surface_normal.dot(ray.dir) < 0.0;
-        let normal = if entering { surface_normal } else { -surface_normal };
+        let normal = if entering {
+            surface_normal
+        } else {
+            -surface_normal
+        };
         let view = -ray.dir;
         let mut colour = Vec3::ZERO;
 
@@ -91,16 +95,24 @@ impl<'a> Whitted<'a> {
         let reflect_dir = ray.dir - normal * (2.0 * ray.dir.dot(normal));
         if material.specular > 0.0 {
             let reflected = Ray::new(point, reflect_dir, self.offset, f64::INFINITY);
-            colour += self.trace(&reflected, RayKind::Reflected, depth + 1, stats) * material.specular;
+            colour +=
+                self.trace(&reflected, RayKind::Reflected, depth + 1, stats) * material.specular;
         }
         if material.transmittance > 0.0 {
-            let eta = if entering { 1.0 / material.ior } else { material.ior };
+            let eta = if entering {
+                1.0 / material.ior
+            } else {
+                material.ior
+            };
             let cos_in = -ray.dir.dot(normal);
             let k = 1.0 - eta * eta * (1.0 - cos_in * cos_in);
             let (dir, kind) = if k < 0.0 {
                 (reflect_dir, RayKind::Reflected) // total internal reflection
             } else {
-                (ray.dir * eta + normal * (eta * cos_in - k.sqrt()), RayKind::Refracted)
+                (
+                    ray.dir * eta + normal * (eta * cos_in - k.sqrt()),
+                    RayKind::Refracted,
+                )
             };
             let transmitted = Ray::new(point, dir, self.offset, f64::INFINITY);
             colour += self.trace(&transmitted, kind, depth + 1, stats) * material.transmittance;

@@ -60,7 +60,11 @@ impl Camera {
         let right = side.normalize();
         let up = right.cross(forward);
         let span = 2.0 * (view.angle_degrees.to_radians() / 2.0).tan();
-        let gaps = if height > 1 { height - 1 } else { width.max(2) - 1 };
+        let gaps = if height > 1 {
+            height - 1
+        } else {
+            width.max(2) - 1
+        };
         Ok(Camera {
             eye: view.from,
             forward,
@@ -144,7 +148,10 @@ mod tests {
         let top_left = Vec3::new(-1.0, 1.0, 1.0).normalize();
         assert!(close(c.primary_ray(x, y).dir, top_left));
         let (x, y) = c.pixel_centre(2, 2);
-        assert!(close(c.primary_ray(x, y).dir, Vec3::new(1.0, 1.0, -1.0).normalize()));
+        assert!(close(
+            c.primary_ray(x, y).dir,
+            Vec3::new(1.0, 1.0, -1.0).normalize()
+        ));
     }
 
     #[test]
@@ -170,11 +177,20 @@ mod tests {
         assert_eq!(Camera::from_view(&v).unwrap_err(), CameraError::UpParallel);
         let mut v = view(3, 3);
         v.at = v.from;
-        assert_eq!(Camera::from_view(&v).unwrap_err(), CameraError::FromEqualsAt);
+        assert_eq!(
+            Camera::from_view(&v).unwrap_err(),
+            CameraError::FromEqualsAt
+        );
         let mut v = view(3, 3);
         v.angle_degrees = 180.0;
-        assert_eq!(Camera::from_view(&v).unwrap_err(), CameraError::BadAngle(180.0));
-        assert_eq!(Camera::new(&view(3, 3), 0, 3).unwrap_err(), CameraError::ZeroResolution(0, 3));
+        assert_eq!(
+            Camera::from_view(&v).unwrap_err(),
+            CameraError::BadAngle(180.0)
+        );
+        assert_eq!(
+            Camera::new(&view(3, 3), 0, 3).unwrap_err(),
+            CameraError::ZeroResolution(0, 3)
+        );
     }
 
     #[test]

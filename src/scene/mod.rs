@@ -80,8 +80,12 @@ pub const DEFAULT_SCENE_NFF: &str = include_str!("default.nff");
 impl Scene {
     /// Parses the built-in default scene.
     pub fn default_scene() -> Scene {
-        nff::parse(DEFAULT_SCENE_NFF.as_bytes(), "<default scene>", &ParseOptions::default())
-            .unwrap_or_else(|e| unreachable!("the built-in scene is valid NFF: {e}"))
+        nff::parse(
+            DEFAULT_SCENE_NFF.as_bytes(),
+            "<default scene>",
+            &ParseOptions::default(),
+        )
+        .unwrap_or_else(|e| unreachable!("the built-in scene is valid NFF: {e}"))
     }
 
     /// Reads and parses an NFF file.
@@ -113,7 +117,12 @@ impl Scene {
 
     /// Object counts by primitive kind, in a stable order.
     pub fn counts_by_kind(&self) -> Vec<(&'static str, usize)> {
-        let mut counts = vec![("spheres", 0), ("polygons", 0), ("patches", 0), ("cones", 0)];
+        let mut counts = vec![
+            ("spheres", 0),
+            ("polygons", 0),
+            ("patches", 0),
+            ("cones", 0),
+        ];
         for o in &self.objects {
             if let Some(entry) = counts.iter_mut().find(|(k, _)| *k == o.kind_name()) {
                 entry.1 += 1;

@@ -71,14 +71,20 @@ pub enum ParseErrorKind {
     #[error("{0}")]
     Camera(CameraError),
     #[error("expected a non-degenerate {what}, found {defect}")]
-    Degenerate { what: &'static str, defect: &'static str },
+    Degenerate {
+        what: &'static str,
+        defect: &'static str,
+    },
 }
 
 /// Errors of loading a scene from disk.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     #[error("{path}: cannot read the file: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     #[error(transparent)]
     Parse(#[from] ParseError),
 }
@@ -133,7 +139,11 @@ impl<'a> Tokenizer<'a> {
                 }
                 0x21..=0x7e => {
                     let (line, column, start) = (self.line, self.column(), self.pos);
-                    while self.bytes.get(self.pos).is_some_and(|b| (0x21..=0x7e).contains(b)) {
+                    while self
+                        .bytes
+                        .get(self.pos)
+                        .is_some_and(|b| (0x21..=0x7e).contains(b))
+                    {
                         self.pos += 1;
                     }
                     // Only printable ASCII reached here, so this is valid UTF-8.
@@ -178,7 +188,9 @@ impl<'a> Parser<'a> {
                 self.end = (self.tokens.line, self.tokens.column());
                 Ok(None)
             }
-            Err((line, column, byte)) => Err(self.error_at(line, column, ParseErrorKind::Binary(byte))),
+            Err((line, column, byte)) => {
+                Err(self.error_at(line, column, ParseErrorKind::Binary(byte)))
+            }
         }
     }
 
@@ -241,7 +253,13 @@ impl<'a> Parser<'a> {
     }
 
     /// A whole number in `1..=max`; `bad` builds the error for out-of-range values.
-    fn count(&mut self, expected: &str, min: u64, max: u64, bad: fn(String, u64) -> ParseErrorKind) -> Result<u64> {
+    fn count(
+        &mut self,
+        expected: &str,
+        min: u64,
+        max: u64,
+        bad: fn(String, u64) -> ParseErrorKind,
+    ) -> Result<u64> {
         let token = self.expect_token(expected)?;
         let value: f64 = token.text.parse().map_err(|_| {
             self.error(
@@ -356,9 +374,12 @@ pub fn parse(bytes: &[u8], file: &str, options: &ParseOptions) -> Result<Scene> 
             "p" | "pp" => {
                 let patch = token.text == "pp";
                 let what = if patch { "patch" } else { "polygon" };
-                let n = p.count(&format!("{what} vertex count"), 3, MAX_VERTICES, |found, max| {
-                    ParseErrorKind::BadVertexCount { found, max }
-                })?;
+                let n = p.count(
+                    &format!("{what} vertex count"),
+                    3,
+                    MAX_VERTICES,
+                    |found, max| ParseErrorKind::BadVertexCount { found, max },
+                )?;
                 // Grows with what is actually read, never from the count alone.
                 let mut vertices = Vec::with_capacity(n.min(1024) as usize);
                 let mut normals = Vec::with_capacity(if patch { n.min(1024) as usize } else { 0 });
@@ -394,7 +415,10 @@ pub fn parse(bytes: &[u8], file: &str, options: &ParseOptions) -> Result<Scene> 
             colour: colour.unwrap_or(Vec3::splat(default_intensity)),
         })
         .collect();
-    let bounds = b.objects.iter().fold(Aabb::EMPTY, |acc, o| acc.union(&o.bounds()));
+    let bounds = b
+        .objects
+        .iter()
+        .fold(Aabb::EMPTY, |acc, o| acc.union(&o.bounds()));
     Ok(Scene {
         objects: b.objects,
         object_material: b.object_material,

@@ -1,0 +1,302 @@
+//! Every accelerator against brute force, sample by sample: the same closest
+//! hit (object and `t`, bitwise) and the same `occluded` answer, on generated
+//! scenes and rays, on edge-case rays aligned with the structures' split
+//! planes, and on the primary rays of every scene in `scenes/`.
+//!
+//! One generic driver ([`assert_matches_brute`]) serves every method: each
+//! configuration in [`configs`] is checked by the same code.
+
+use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Hit};
+use octobeam::math::{Ray, Vec3};
+use octobeam::render::sampling::SampleGrid;
+use octobeam::scene::{nff, Camera, ParseOptions, Scene};
+use octobeam::stats::RayCounters;
+use proptest::prelude::*;
+
+/// Every accelerator configuration under test, brute force excluded.
+fn configs() -> Vec<(String, AccelKind, BuildOptions)> {
+    AccelKind::all()
+        .iter()
+        .filter(|&&k| k != AccelKind::Brute)
+        .map(|&k| (k.name().to_string(), k, BuildOptions::default()))
+        .collect()
+}
+
+/// The generic driver: for every configuration, every ray's closest hit and
+/// occlusion answer equal brute force's.
+fn assert_matches_brute(scene: &Scene, rays: &[Ray], what: &str) {
+    let brute = accel::build(AccelKind::Brute, scene, &BuildOptions::default());
+    let mut c = RayCounters::default();
+    let expected: Vec<(Option<Hit>, bool)> = rays
+        .iter()
+        .map(|r| (brute.intersect(r, &mut c), brute.occluded(r, &mut c)))
+        .collect();
+    for (name, kind, options) in configs() {
+        let method = accel::build(kind, scene, &options);
+        check_method(&*method, rays, &expected, &format!("{what}, {name}"));
+    }
+}
+
+fn check_method(
+    method: &dyn Accelerator,
+    rays: &[Ray],
+    expected: &[(Option<Hit>, bool)],
+    what: &str,
+) {
+    let mut c = RayCounters::default();
+    for (i, (ray, (hit, occluded))) in rays.iter().zip(expected).enumerate() {
+        let got = method.intersect(ray, &mut c);
+        assert_eq!(
+            got.map(|h| (h.object, h.t.to_bits())),
+            hit.map(|h| (h.object, h.t.to_bits())),
+            "{what}: ray {i} {ray:?}: closest hit {got:?}, brute force {hit:?}"
+        );
+        assert_eq!(
+            method.occluded(ray, &mut c),
+            *occluded,
+            "{what}: ray {i} {ray:?}: occluded"
+        );
+    }
+}
+
+fn parse(text: &str) -> Scene {
+    nff::parse(text.as_bytes(), "<test>", &ParseOptions::default()).expect("test scene parses")
+}
+
+const CAMERA: &str = "v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 16 16\n";
+
+/// A small deterministic generator (SplitMix64) for scenes and rays.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+
+    fn point(&mut self, half: f64) -> Vec3 {
+        Vec3::new(
+            self.range(-half, half),
+            self.range(-half, half),
+            self.range(-half, half),
+        )
+    }
+
+    fn unit(&mut self) -> Vec3 {
+        loop {
+            let v = self.point(1.0);
+            if v.length() > 0.1 && v.length() <= 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+}
+
+/// NFF text of `n` random spheres, polygons (some concave), patches and cones,
+/// some snapped onto the planes x, y, z = 0 where octrees and grids split.
+fn random_scene(seed: u64, n: usize) -> String {
+    let mut rng = Rng(seed);
+    let mut text = String::from(CAMERA);
+    text += "l 5 -5 10\n";
+    for i in 0..n {
+        let mut centre = rng.point(4.0);
+        if i % 5 == 0 {
+            centre = centre.with_axis(i % 3, 0.0);
+        }
+        let size = rng.range(0.05, 1.0);
+        let p = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
+        match i % 4 {
+            0 => text += &format!("s {} {}\n", p(centre), size),
+            1 => {
+                let (a, b) = (rng.unit() * size, rng.unit() * size);
+                text += &format!(
+                    "p 4\n{}\n{}\n{}\n{}\n",
+                    p(centre),
+                    p(centre + a),
+                    p(centre + a + b * 0.3),
+                    p(centre + b)
+                );
+            }
+            2 => {
+                let (a, b) = (rng.unit() * size, rng.unit() * size);
+                let n = a.cross(b);
+                text += &format!(
+                    "pp 3\n{} {}\n{} {}\n{} {}\n",
+                    p(centre),
+                    p(n),
+                    p(centre + a),
+                    p(n),
+                    p(centre + b),
+                    p(n)
+                );
+            }
+            _ => {
+                let apex = centre + rng.unit() * size * 2.0;
+                text += &format!(
+                    "c {} {} {} {}\n",
+                    p(centre),
+                    size * 0.5,
+                    p(apex),
+                    size * rng.next() * 0.5
+                );
+            }
+        }
+    }
+    text
+}
+
+fn random_rays(seed: u64, count: usize, half: f64) -> Vec<Ray> {
+    let mut rng = Rng(seed ^ 0xabcdef);
+    (0..count)
+        .map(|i| {
+            let origin = rng.point(half);
+            let dir = rng.unit();
+            let t_max = if i % 3 == 0 {
+                rng.range(0.5, 10.0)
+            } else {
+                f64::INFINITY
+            };
+            Ray::new(origin, dir, 1e-9, t_max)
+        })
+        .collect()
+}
+
+/// Rays along axes and diagonals from points on the root's split planes,
+/// cell edges and corners of the grid of eighths of `scene`'s box.
+fn edge_case_rays(scene: &Scene) -> Vec<Ray> {
+    let b = scene.bounds;
+    if b.is_empty() {
+        return vec![Ray::new(
+            Vec3::ZERO,
+            Vec3::new(1.0, 0.0, 0.0),
+            0.0,
+            f64::INFINITY,
+        )];
+    }
+    let e = b.extent();
+    let at = |fx: f64, fy: f64, fz: f64| b.min + Vec3::new(e.x * fx, e.y * fy, e.z * fz);
+    let origins = [
+        at(0.5, 0.5, 0.5),
+        at(0.25, 0.5, 0.75),
+        at(0.5, 0.25, 0.5),
+        at(0.0, 0.0, 0.0),
+        at(1.0, 1.0, 1.0),
+        at(-0.5, 0.5, 0.5),
+        at(0.5, -0.5, 0.5),
+        at(0.5, 0.5, 1.5),
+        at(-0.5, -0.5, -0.5),
+        at(0.125, 0.375, -1.0),
+    ];
+    let mut dirs = vec![];
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            dirs.push(Vec3::ZERO.with_axis(axis, sign));
+        }
+    }
+    for sx in [-1.0, 1.0] {
+        for sy in [-1.0, 1.0] {
+            dirs.push(Vec3::new(sx, sy, 0.0));
+            dirs.push(Vec3::new(sx, 0.0, sy));
+            dirs.push(Vec3::new(0.0, sx, sy));
+            for sz in [-1.0, 1.0] {
+                dirs.push(Vec3::new(sx * e.x, sy * e.y, sz * e.z));
+            }
+        }
+    }
+    let mut rays = vec![];
+    for &o in &origins {
+        for &d in &dirs {
+            rays.push(Ray::new(o, d, 0.0, f64::INFINITY));
+        }
+        // Towards every corner of the eighths grid: through cell corners.
+        for i in 0..=4 {
+            for j in 0..=4 {
+                let target = at(i as f64 / 4.0, j as f64 / 4.0, 0.5);
+                if (target - o).length() > 0.0 {
+                    rays.push(Ray::new(o, target - o, 0.0, f64::INFINITY));
+                }
+            }
+        }
+    }
+    rays
+}
+
+fn primary_rays(scene: &Scene, width: u32, height: u32) -> Vec<Ray> {
+    let grid = SampleGrid::new(Camera::new(&scene.view, width, height).unwrap(), 1, None);
+    (0..height)
+        .flat_map(|b| (0..width).map(move |a| (a, b)))
+        .map(|(a, b)| grid.ray(a, b))
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn generated_scenes_and_rays(seed in any::<u64>(), n in 1usize..60) {
+        let scene = parse(&random_scene(seed, n));
+        let mut rays = random_rays(seed, 300, 6.0);
+        rays.extend(edge_case_rays(&scene));
+        assert_matches_brute(&scene, &rays, &format!("random scene seed {seed}, {n} objects"));
+    }
+}
+
+#[test]
+fn edge_cases_on_a_dense_scene() {
+    let scene = parse(&random_scene(42, 200));
+    assert_matches_brute(
+        &scene,
+        &edge_case_rays(&scene),
+        "dense scene, edge-case rays",
+    );
+}
+
+#[test]
+fn one_object_and_empty_scenes() {
+    let one = parse(&format!("{CAMERA}s 0 0 0 1\n"));
+    let mut rays = edge_case_rays(&one);
+    rays.extend(random_rays(1, 200, 3.0));
+    assert_matches_brute(&one, &rays, "one sphere");
+    let empty = parse(CAMERA);
+    assert_matches_brute(&empty, &random_rays(2, 50, 3.0), "empty scene");
+}
+
+#[test]
+fn objects_straddling_and_on_split_planes() {
+    // Polygons lying exactly in the planes x = 0, y = 0, z = 0 of a symmetric box,
+    // and spheres centred on them.
+    let text = format!(
+        "{CAMERA}s -2 -2 -2 0.5\ns 2 2 2 0.5\np 4\n0 -1 -1\n0 1 -1\n0 1 1\n0 -1 1\np 4\n-1 0 -1\n1 0 -1\n1 0 1\n-1 0 1\n\
+         p 4\n-1 -1 0\n1 -1 0\n1 1 0\n-1 1 0\ns 0 0 0 0.3\ns 1 0 0 0.2\nc 0 0 -2 0.1 0 0 2 0.1\n"
+    );
+    let scene = parse(&text);
+    let mut rays = edge_case_rays(&scene);
+    rays.extend(random_rays(3, 500, 3.0));
+    assert_matches_brute(&scene, &rays, "split-plane scene");
+}
+
+#[test]
+fn primary_rays_of_every_spd_scene() {
+    for name in [
+        "balls-4",
+        "gears-4",
+        "mount-6",
+        "rings-7",
+        "teapot-6",
+        "tetra-6",
+        "tree-11",
+        "lattice-12",
+    ] {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.nff"));
+        let scene = Scene::load(&path, &ParseOptions::default()).unwrap();
+        assert_matches_brute(&scene, &primary_rays(&scene, 24, 24), name);
+    }
+}
