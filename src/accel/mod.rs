@@ -8,6 +8,7 @@
 //! force finds some hit in `(t_min, t_max)`.
 
 mod brute;
+pub mod octree;
 
 pub use brute::BruteForce;
 

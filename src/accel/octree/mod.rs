@@ -1,0 +1,402 @@
+//! The octree: the scene's box split recursively at its centre into eight
+//! equal octants (Glassner 1984; the paper's object-coherence structure).
+//!
+//! Build rule: an object is stored in every child whose box its bounding box
+//! overlaps (closed intervals: touching counts); a node becomes a leaf when it
+//! holds at most `max_objects` objects or reaches `max_depth` (root depth 0).
+//! Object boxes are grown by [`Octree::margin`], a length far above rounding
+//! error and far below any feature (a billionth of the scene's diagonal), so
+//! that a surface point computed within rounding of a cell face is stored on
+//! both sides; this is what makes every traversal exact. The root is the scene's box grown by the same margin.
+//!
+//! Layout: nodes in one vector, the root first; an interior node's eight
+//! children are contiguous, in octant order (bit 0: high x, bit 1: high y,
+//! bit 2: high z). A child's box is bounded by its parent's centre, the very
+//! same `f64`, so a ray's parameter at a split plane is computed identically
+//! at every level. Leaves index a shared list of object ordinals, ascending.
+//!
+//! Invariants (checked by [`Octree::validate`]): each object is in every leaf
+//! its grown box overlaps and in no other; children tile their parent; depth
+//! and parent links are consistent.
+
+mod neighbours;
+
+pub use neighbours::{Face, NeighbourLinks};
+
+use crate::geometry::Primitive;
+use crate::math::{Aabb, Ray, Vec3};
+
+/// Index of a node in [`Octree::nodes`].
+pub type NodeId = u32;
+
+/// The parent of the root.
+pub const NO_NODE: NodeId = u32::MAX;
+
+/// Octree build rule.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OctreeOptions {
+    /// A node with at most this many objects is a leaf.
+    pub max_objects: usize,
+    /// A node at this depth is a leaf (root depth 0).
+    pub max_depth: u32,
+}
+
+impl Default for OctreeOptions {
+    fn default() -> OctreeOptions {
+        OctreeOptions {
+            max_objects: 4,
+            max_depth: 10,
+        }
+    }
+}
+
+/// One octree node.
+#[derive(Clone, Copy, Debug)]
+pub struct Node {
+    pub bounds: Aabb,
+    /// The split point of an interior node (the centre of `bounds`).
+    pub centre: Vec3,
+    pub parent: NodeId,
+    /// First of the eight contiguous children, or [`NO_NODE`] for a leaf.
+    pub first_child: NodeId,
+    /// The leaf's objects: `object_refs[first_object..first_object + object_count]`.
+    pub first_object: u32,
+    pub object_count: u32,
+    pub depth: u16,
+    /// Which octant of its parent this node is.
+    pub octant: u8,
+}
+
+impl Node {
+    pub fn is_leaf(&self) -> bool {
+        self.first_child == NO_NODE
+    }
+
+    pub fn child(&self, octant: usize) -> NodeId {
+        self.first_child + octant as NodeId
+    }
+}
+
+/// An octree over a scene's objects.
+#[derive(Clone, Debug)]
+pub struct Octree {
+    pub nodes: Vec<Node>,
+    pub object_refs: Vec<u32>,
+    pub options: OctreeOptions,
+    /// How much object boxes (and the root) were grown.
+    pub margin: f64,
+    /// The grown box of every object.
+    pub object_bounds: Vec<Aabb>,
+}
+
+impl Octree {
+    /// Builds the octree of `objects` by the rule in `options`.
+    pub fn build(objects: &[Primitive], options: OctreeOptions) -> Octree {
+        let scene = objects
+            .iter()
+            .fold(Aabb::EMPTY, |b, o| b.union(&o.bounds()));
+        let margin = if scene.is_empty() {
+            1e-9
+        } else {
+            (scene.diagonal() * 1e-9).max(1e-300)
+        };
+        let object_bounds: Vec<Aabb> = objects
+            .iter()
+            .map(|o| o.bounds().expanded(margin))
+            .collect();
+        let root_box = if scene.is_empty() {
+            Aabb::new(Vec3::splat(-margin), Vec3::splat(margin))
+        } else {
+            scene.expanded(margin)
+        };
+        let mut tree = Octree {
+            nodes: vec![Node {
+                bounds: root_box,
+                centre: root_box.centre(),
+                parent: NO_NODE,
+                first_child: NO_NODE,
+                first_object: 0,
+                object_count: 0,
+                depth: 0,
+                octant: 0,
+            }],
+            object_refs: Vec::new(),
+            options,
+            margin,
+            object_bounds,
+        };
+        let all: Vec<u32> = (0..objects.len() as u32).collect();
+        tree.subdivide(0, all);
+        tree
+    }
+
+    /// The box of octant `octant` of a node with box `bounds` split at `centre`.
+    pub fn octant_box(bounds: &Aabb, centre: Vec3, octant: usize) -> Aabb {
+        let pick = |bit: usize, axis: usize| {
+            if octant >> bit & 1 == 1 {
+                (centre[axis], bounds.max[axis])
+            } else {
+                (bounds.min[axis], centre[axis])
+            }
+        };
+        let (x, y, z) = (pick(0, 0), pick(1, 1), pick(2, 2));
+        Aabb::new(Vec3::new(x.0, y.0, z.0), Vec3::new(x.1, y.1, z.1))
+    }
+
+    fn subdivide(&mut self, id: NodeId, objects: Vec<u32>) {
+        let node = self.nodes[id as usize];
+        if objects.len() <= self.options.max_objects || node.depth as u32 >= self.options.max_depth
+        {
+            let n = &mut self.nodes[id as usize];
+            n.first_object = self.object_refs.len() as u32;
+            n.object_count = objects.len() as u32;
+            self.object_refs.extend_from_slice(&objects);
+            return;
+        }
+        let first_child = self.nodes.len() as NodeId;
+        self.nodes[id as usize].first_child = first_child;
+        for octant in 0..8 {
+            let bounds = Octree::octant_box(&node.bounds, node.centre, octant);
+            self.nodes.push(Node {
+                bounds,
+                centre: bounds.centre(),
+                parent: id,
+                first_child: NO_NODE,
+                first_object: 0,
+                object_count: 0,
+                depth: node.depth + 1,
+                octant: octant as u8,
+            });
+        }
+        for octant in 0..8 {
+            let child = first_child + octant as NodeId;
+            let bounds = self.nodes[child as usize].bounds;
+            let inside: Vec<u32> = objects
+                .iter()
+                .copied()
+                .filter(|&o| self.object_bounds[o as usize].overlaps(&bounds))
+                .collect();
+            self.subdivide(child, inside);
+        }
+    }
+
+    pub fn root(&self) -> &Node {
+        &self.nodes[0]
+    }
+
+    pub fn node(&self, id: NodeId) -> &Node {
+        &self.nodes[id as usize]
+    }
+
+    /// The objects of a leaf, ascending.
+    pub fn objects(&self, id: NodeId) -> &[u32] {
+        let n = &self.nodes[id as usize];
+        &self.object_refs[n.first_object as usize..(n.first_object + n.object_count) as usize]
+    }
+
+    /// The octant of `node` that holds the ray just past parameter `t`,
+    /// decided by the ray parameters at the split planes (a plane crossed at
+    /// or before `t` counts as crossed), never by nudging a point.
+    #[inline]
+    pub fn child_along(node: &Node, ray: &Ray, t: f64) -> usize {
+        let mut octant = 0;
+        for axis in 0..3 {
+            let d = ray.dir[axis];
+            let high = if d > 0.0 {
+                (node.centre[axis] - ray.origin[axis]) * ray.inv_dir[axis] <= t
+            } else if d < 0.0 {
+                (node.centre[axis] - ray.origin[axis]) * ray.inv_dir[axis] > t
+            } else {
+                ray.origin[axis] >= node.centre[axis]
+            };
+            octant |= (high as usize) << axis;
+        }
+        octant
+    }
+
+    /// Descends from `from` to the leaf holding the ray just past `t`;
+    /// counts the levels descended into `steps`.
+    #[inline]
+    pub fn descend(&self, from: NodeId, ray: &Ray, t: f64, steps: &mut u64) -> NodeId {
+        let mut id = from;
+        loop {
+            let node = &self.nodes[id as usize];
+            if node.is_leaf() {
+                return id;
+            }
+            id = node.child(Octree::child_along(node, ray, t));
+            *steps += 1;
+        }
+    }
+
+    /// The leaf holding point `p` (high side on ties); `p` is assumed inside the root.
+    pub fn leaf_at_point(&self, p: Vec3) -> NodeId {
+        let mut id = 0;
+        loop {
+            let node = &self.nodes[id as usize];
+            if node.is_leaf() {
+                return id;
+            }
+            let octant = (p.x >= node.centre.x) as usize
+                | ((p.y >= node.centre.y) as usize) << 1
+                | ((p.z >= node.centre.z) as usize) << 2;
+            id = node.child(octant);
+        }
+    }
+
+    /// Number of leaves and of empty leaves.
+    pub fn leaf_counts(&self) -> (usize, usize) {
+        let leaves = self.nodes.iter().filter(|n| n.is_leaf());
+        let empty = leaves.clone().filter(|n| n.object_count == 0).count();
+        (leaves.count(), empty)
+    }
+
+    /// Node count per depth, root first.
+    pub fn nodes_per_depth(&self) -> Vec<usize> {
+        let max = self
+            .nodes
+            .iter()
+            .map(|n| n.depth as usize)
+            .max()
+            .unwrap_or(0);
+        let mut counts = vec![0; max + 1];
+        for n in &self.nodes {
+            counts[n.depth as usize] += 1;
+        }
+        counts
+    }
+
+    /// Memory held by nodes and object lists.
+    pub fn bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<Node>() + self.object_refs.len() * 4
+    }
+
+    /// The structure report of `octobeam stats`.
+    pub fn report(&self) -> serde_json::Value {
+        let (leaves, empty_leaves) = self.leaf_counts();
+        let per_depth = self.nodes_per_depth();
+        serde_json::json!({
+            "nodes": self.nodes.len(),
+            "interior_nodes": self.nodes.len() - leaves,
+            "leaves": leaves,
+            "empty_leaves": empty_leaves,
+            "object_refs": self.object_refs.len(),
+            "max_depth": per_depth.len() - 1,
+            "nodes_per_depth": per_depth,
+            "max_objects_rule": self.options.max_objects,
+            "max_depth_rule": self.options.max_depth,
+            "bytes": self.bytes(),
+        })
+    }
+
+    /// Checks the structural invariants; returns a description of the first
+    /// violation.
+    pub fn validate(&self) -> Result<(), String> {
+        for (id, node) in self.nodes.iter().enumerate() {
+            if id > 0 {
+                let parent = &self.nodes[node.parent as usize];
+                if parent.child(node.octant as usize) != id as NodeId
+                    || node.depth != parent.depth + 1
+                {
+                    return Err(format!("node {id}: parent link or depth inconsistent"));
+                }
+                if node.bounds
+                    != Octree::octant_box(&parent.bounds, parent.centre, node.octant as usize)
+                {
+                    return Err(format!("node {id}: box is not its octant of the parent"));
+                }
+            }
+            if node.is_leaf() {
+                let objects = self.objects(id as NodeId);
+                if objects.windows(2).any(|w| w[0] >= w[1]) {
+                    return Err(format!("leaf {id}: objects not strictly ascending"));
+                }
+                for (o, b) in self.object_bounds.iter().enumerate() {
+                    let overlaps = b.overlaps(&node.bounds);
+                    let stored = objects.binary_search(&(o as u32)).is_ok();
+                    if overlaps != stored {
+                        return Err(format!(
+                            "leaf {id}: object {o} overlaps={overlaps} stored={stored}"
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Sphere;
+
+    fn spheres(n: usize) -> Vec<Primitive> {
+        (0..n)
+            .map(|i| {
+                let f = i as f64;
+                Primitive::Sphere(Sphere::new(
+                    Vec3::new(
+                        (f * 0.37).sin() * 4.0,
+                        (f * 0.71).cos() * 4.0,
+                        (f * 1.3).sin() * 4.0,
+                    ),
+                    0.3,
+                ))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn build_obeys_the_rule_and_invariants() {
+        let objects = spheres(200);
+        let tree = Octree::build(
+            &objects,
+            OctreeOptions {
+                max_objects: 2,
+                max_depth: 8,
+            },
+        );
+        tree.validate().unwrap();
+        for (id, n) in tree.nodes.iter().enumerate() {
+            if n.is_leaf() {
+                assert!(n.object_count <= 2 || n.depth == 8, "leaf {id}");
+            }
+        }
+        assert!(tree.nodes.len() > 9);
+    }
+
+    #[test]
+    fn descend_decides_by_ray_parameter() {
+        let objects = spheres(50);
+        let tree = Octree::build(
+            &objects,
+            OctreeOptions {
+                max_objects: 1,
+                max_depth: 3,
+            },
+        );
+        let c = tree.root().centre;
+        // A ray along +x through the root centre: just past the centre's
+        // parameter it is in the high-x octant, just before in the low one.
+        let ray = Ray::new(
+            Vec3::new(tree.root().bounds.min.x - 1.0, c.y, c.z),
+            Vec3::new(1.0, 0.0, 0.0),
+            0.0,
+            f64::INFINITY,
+        );
+        let t_centre = (c.x - ray.origin.x) * ray.inv_dir.x;
+        assert_eq!(Octree::child_along(tree.root(), &ray, t_centre) & 1, 1);
+        assert_eq!(
+            Octree::child_along(tree.root(), &ray, t_centre * 0.999) & 1,
+            0
+        );
+    }
+
+    #[test]
+    fn empty_scene_is_one_leaf() {
+        let tree = Octree::build(&[], OctreeOptions::default());
+        assert_eq!(tree.nodes.len(), 1);
+        tree.validate().unwrap();
+    }
+}
