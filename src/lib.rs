@@ -11,6 +11,7 @@
 //! - [`scene`]: scenes, the exact NFF camera, the NFF parser.
 //! - [`accel`]: the accelerator interface and the methods by name.
 //! - [`visibility`]: primary visibility as its own stage.
+//! - [`beam`]: the beam tracer: primary rays in beams through the octree.
 //! - [`render`]: Whitted shading, sampling, tiles, image output.
 //! - [`hits`]: the first-hit dump for cross-checking renderers.
 //! - [`stats`]: per-thread counters.
@@ -28,6 +29,7 @@
 //! ```
 
 pub mod accel;
+pub mod beam;
 pub mod geometry;
 pub mod hits;
 pub mod math;

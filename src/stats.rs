@@ -42,6 +42,47 @@ impl AddAssign for RayCounters {
     }
 }
 
+/// What the beam tracer did (`beam-design.md`, "What to count").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct BeamCounters {
+    /// Beams created: initial beams and every beam entering a leaf.
+    pub beams_created: u64,
+    /// Beams split by smaller neighbours across a face (one per extra piece).
+    pub splits: u64,
+    /// Leaves entered by beams.
+    pub leaves_visited: u64,
+    /// Samples found by scan-line enumeration or list filtering in occupied leaves.
+    pub samples_enumerated: u64,
+    /// Sample visits skipped because another beam had already tested that
+    /// sample against the same leaf (the conservative band at shared edges).
+    pub samples_tested_again: u64,
+    /// Rays handed to individual ray-by-ray tracing below the threshold.
+    pub rays_handed_off: u64,
+    /// Neighbour look-ups made by beams.
+    pub neighbour_lookups: u64,
+    /// Time spent enumerating samples, in nanoseconds.
+    pub enumeration_nanos: u64,
+    /// Time spent on ray–object tests in occupied leaves, in nanoseconds.
+    pub intersection_nanos: u64,
+    /// Time spent tracing handed-off rays, in nanoseconds.
+    pub handoff_nanos: u64,
+}
+
+impl AddAssign for BeamCounters {
+    fn add_assign(&mut self, o: BeamCounters) {
+        self.beams_created += o.beams_created;
+        self.splits += o.splits;
+        self.leaves_visited += o.leaves_visited;
+        self.samples_enumerated += o.samples_enumerated;
+        self.samples_tested_again += o.samples_tested_again;
+        self.rays_handed_off += o.rays_handed_off;
+        self.neighbour_lookups += o.neighbour_lookups;
+        self.enumeration_nanos += o.enumeration_nanos;
+        self.intersection_nanos += o.intersection_nanos;
+        self.handoff_nanos += o.handoff_nanos;
+    }
+}
+
 /// The kinds of rays a Whitted ray tracer shoots.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RayKind {
@@ -62,6 +103,8 @@ pub struct TraceStats {
     pub primary_hits: u64,
     /// Shadow rays that found a blocker.
     pub shadow_blocked: u64,
+    /// The beam tracer's own counters (zero for ray-by-ray primary visibility).
+    pub beam: BeamCounters,
 }
 
 impl TraceStats {
@@ -91,5 +134,6 @@ impl AddAssign for TraceStats {
         self.refracted += o.refracted;
         self.primary_hits += o.primary_hits;
         self.shadow_blocked += o.shadow_blocked;
+        self.beam += o.beam;
     }
 }

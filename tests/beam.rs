@@ -1,0 +1,374 @@
+//! The beam tracer against brute force, sample by sample: same object and
+//! the same `t` to the bit for every primary sample, over generated scenes and
+//! cameras (eye inside, outside, on a split plane, axis-aligned views, wide
+//! and narrow angles), every scene in `scenes/`, several resolutions
+//! (non-square included), `spp` 1, 4 and 16, regular and jittered,
+//! thresholds 0, 1 and huge, and one or several threads.
+
+use octobeam::accel::octree::{Octree, OctreeOptions};
+use octobeam::accel::{self, AccelKind, Hit};
+use octobeam::beam::{BeamNeighbours, BeamOptions, BeamTracer};
+use octobeam::hits::pixel_hits;
+use octobeam::math::Vec3;
+use octobeam::render::sampling::SampleGrid;
+use octobeam::scene::{nff, Camera, ParseOptions, Scene, View};
+use octobeam::visibility::RayByRay;
+use proptest::prelude::*;
+
+struct Case {
+    width: u32,
+    height: u32,
+    spp: u32,
+    jitter: Option<u64>,
+}
+
+const SMALL: Case = Case {
+    width: 24,
+    height: 17,
+    spp: 1,
+    jitter: None,
+};
+
+fn grid(view: &View, case: &Case) -> SampleGrid {
+    SampleGrid::new(
+        Camera::new(view, case.width, case.height).unwrap(),
+        case.spp,
+        case.jitter,
+    )
+}
+
+fn bits(hits: &[Option<Hit>]) -> Vec<Option<(u32, u64)>> {
+    hits.iter()
+        .map(|h| h.map(|h| (h.object, h.t.to_bits())))
+        .collect()
+}
+
+/// Asserts the beam tracer's first hits equal brute force's for `view`.
+fn assert_beam_exact(
+    scene: &Scene,
+    view: &View,
+    case: &Case,
+    tree_options: OctreeOptions,
+    beam: BeamOptions,
+    what: &str,
+) {
+    let brute = accel::build(AccelKind::Brute, scene, &Default::default());
+    let g = grid(view, case);
+    let expected = bits(&pixel_hits(&g, &RayByRay { accel: &*brute }));
+    let tree = Octree::build(&scene.objects, tree_options);
+    let tracer = BeamTracer::new(&scene.objects, &tree, &*brute, beam);
+    let got = bits(&pixel_hits(&g, &tracer));
+    let w = g.lattice_width() as usize;
+    for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
+        assert_eq!(
+            g,
+            e,
+            "{what}: sample ({}, {}) beam {g:?} brute {e:?}",
+            i % w,
+            i / w
+        );
+    }
+}
+
+fn load(name: &str) -> Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.nff"));
+    Scene::load(&path, &ParseOptions::default()).unwrap()
+}
+
+/// A build rule suited to meshes (the default is chosen by measurement elsewhere).
+const TREE: OctreeOptions = OctreeOptions {
+    max_objects: 8,
+    max_depth: 8,
+};
+
+fn defaults() -> (OctreeOptions, BeamOptions) {
+    (TREE, BeamOptions::default())
+}
+
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+
+    fn point(&mut self, half: f64) -> Vec3 {
+        Vec3::new(
+            self.range(-half, half),
+            self.range(-half, half),
+            self.range(-half, half),
+        )
+    }
+}
+
+/// Random spheres, quads, triangles and cones, some centred on the planes x, y, z = 0.
+fn random_scene(seed: u64, n: usize) -> Scene {
+    let mut rng = Rng(seed);
+    let mut text = String::from(
+        "v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 16 16\nl 5 -5 10\n",
+    );
+    let p = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
+    for i in 0..n {
+        let mut c = rng.point(4.0);
+        if i % 5 == 0 {
+            c = c.with_axis(i % 3, 0.0);
+        }
+        let size = rng.range(0.1, 1.2);
+        match i % 4 {
+            0 => text += &format!("s {} {size}\n", p(c)),
+            1 => {
+                let (a, b) = (rng.point(size), rng.point(size));
+                text += &format!(
+                    "p 4\n{}\n{}\n{}\n{}\n",
+                    p(c),
+                    p(c + a),
+                    p(c + a + b),
+                    p(c + b)
+                );
+            }
+            2 => {
+                let (a, b) = (rng.point(size), rng.point(size));
+                text += &format!("p 3\n{}\n{}\n{}\n", p(c), p(c + a), p(c + b));
+            }
+            _ => {
+                text += &format!(
+                    "c {} {} {} {}\n",
+                    p(c),
+                    size * 0.3,
+                    p(c + rng.point(size * 2.0)),
+                    size * 0.1
+                )
+            }
+        }
+    }
+    nff::parse(text.as_bytes(), "<random>", &ParseOptions { lenient: true }).unwrap()
+}
+
+fn view(from: Vec3, at: Vec3, up: Vec3, angle: f64) -> View {
+    View {
+        from,
+        at,
+        up,
+        angle_degrees: angle,
+        hither: 1.0,
+        width: 16,
+        height: 16,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn generated_scenes_and_cameras(seed in any::<u64>(), n in 1usize..80, eye_inside in any::<bool>(),
+                                    angle in 5.0f64..150.0, max_objects in 1usize..6, threshold in 0usize..20) {
+        let scene = random_scene(seed, n);
+        let mut rng = Rng(seed ^ 99);
+        let from = if eye_inside { rng.point(3.0) } else { rng.point(3.0).normalize() * 14.0 };
+        let v = view(from, rng.point(2.0), rng.point(1.0) + Vec3::new(0.0, 0.0, 0.01), angle);
+        prop_assume!(Camera::from_view(&v).is_ok());
+        let tree = OctreeOptions { max_objects, max_depth: 8 };
+        let beam = BeamOptions { threshold, neighbours: if seed % 2 == 0 { BeamNeighbours::Samet } else { BeamNeighbours::Links } };
+        assert_beam_exact(&scene, &v, &SMALL, tree, beam, &format!("seed {seed}"));
+    }
+}
+
+#[test]
+fn eye_on_split_planes_and_axis_aligned_views() {
+    let scene = random_scene(7, 120);
+    let (tree_options, beam) = defaults();
+    let tree = Octree::build(&scene.objects, tree_options);
+    let centre = tree.root().centre;
+    let children = Octree::octant_box(&tree.root().bounds, centre, 5).centre();
+    let axis_views = [
+        (Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 1.0)),
+        (Vec3::new(-1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)),
+        (Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 0.0, 1.0)),
+        (Vec3::new(0.0, 0.0, -1.0), Vec3::new(0.0, 1.0, 0.0)),
+        (Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 0.0)),
+    ];
+    let eyes = [
+        centre,                                             // on all three root split planes
+        Vec3::new(centre.x, children.y, children.z),        // on one split plane
+        children,                                           // a deeper split point
+        centre + Vec3::new(0.0, -30.0, 0.0),                // outside, on two planes
+        Vec3::new(tree.root().bounds.max.x, centre.y, 0.3), // on the root's face
+    ];
+    for (e, &eye) in eyes.iter().enumerate() {
+        for (d, &(dir, up)) in axis_views.iter().enumerate() {
+            let v = view(eye, eye + dir, up, 60.0);
+            assert_beam_exact(
+                &scene,
+                &v,
+                &SMALL,
+                tree_options,
+                beam,
+                &format!("eye {e} view {d}"),
+            );
+        }
+        // Oblique too, so faces on the eye's planes are seen edge-on.
+        let v = view(
+            eye,
+            Vec3::new(0.3, 0.2, -0.1),
+            Vec3::new(0.0, 0.0, 1.0),
+            70.0,
+        );
+        assert_beam_exact(
+            &scene,
+            &v,
+            &SMALL,
+            tree_options,
+            beam,
+            &format!("eye {e} oblique"),
+        );
+    }
+}
+
+#[test]
+fn wide_and_narrow_angles() {
+    let scene = random_scene(11, 100);
+    let (t, b) = defaults();
+    for angle in [0.5, 10.0, 90.0, 170.0, 179.0] {
+        let v = view(
+            Vec3::new(2.0, -12.0, 4.0),
+            Vec3::ZERO,
+            Vec3::new(0.0, 0.0, 1.0),
+            angle,
+        );
+        assert_beam_exact(&scene, &v, &SMALL, t, b, &format!("angle {angle}"));
+        let v = view(
+            Vec3::new(0.5, -0.5, 0.2),
+            Vec3::new(3.0, 1.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            angle,
+        );
+        assert_beam_exact(
+            &scene,
+            &v,
+            &SMALL,
+            t,
+            b,
+            &format!("angle {angle}, eye inside"),
+        );
+    }
+}
+
+#[test]
+fn thresholds_zero_one_and_huge_and_neighbour_finders() {
+    let scene = load("teapot-6");
+    for threshold in [0, 1, 8, 1_000_000] {
+        for neighbours in [BeamNeighbours::Samet, BeamNeighbours::Links] {
+            let beam = BeamOptions {
+                threshold,
+                neighbours,
+            };
+            assert_beam_exact(
+                &scene,
+                &scene.view,
+                &SMALL,
+                TREE,
+                beam,
+                &format!("threshold {threshold} {neighbours:?}"),
+            );
+        }
+    }
+}
+
+#[test]
+fn every_spd_scene_at_several_resolutions_and_sampling_patterns() {
+    let (t, b) = defaults();
+    let cases = [
+        Case {
+            width: 33,
+            height: 33,
+            spp: 1,
+            jitter: None,
+        },
+        Case {
+            width: 40,
+            height: 23,
+            spp: 1,
+            jitter: None,
+        },
+        Case {
+            width: 12,
+            height: 16,
+            spp: 4,
+            jitter: None,
+        },
+        Case {
+            width: 10,
+            height: 10,
+            spp: 16,
+            jitter: None,
+        },
+        Case {
+            width: 12,
+            height: 9,
+            spp: 4,
+            jitter: Some(5),
+        },
+        Case {
+            width: 8,
+            height: 8,
+            spp: 16,
+            jitter: Some(9),
+        },
+    ];
+    for name in [
+        "balls-4",
+        "gears-4",
+        "mount-6",
+        "rings-7",
+        "teapot-6",
+        "tetra-6",
+        "tree-11",
+        "lattice-12",
+    ] {
+        let scene = load(name);
+        for (i, case) in cases.iter().enumerate() {
+            assert_beam_exact(&scene, &scene.view, case, t, b, &format!("{name} case {i}"));
+        }
+    }
+}
+
+#[test]
+fn same_hits_for_any_thread_count() {
+    let scene = load("balls-4");
+    let brute = accel::build(AccelKind::Brute, &scene, &Default::default());
+    let tree = Octree::build(&scene.objects, TREE);
+    let tracer = BeamTracer::new(&scene.objects, &tree, &*brute, BeamOptions::default());
+    let case = Case {
+        width: 48,
+        height: 40,
+        spp: 4,
+        jitter: Some(1),
+    };
+    let g = grid(&scene.view, &case);
+    let runs: Vec<_> = [1, 2, 3]
+        .iter()
+        .map(|&n| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap();
+            bits(&pool.install(|| pixel_hits(&g, &tracer)))
+        })
+        .collect();
+    assert!(
+        runs[0] == runs[1] && runs[0] == runs[2],
+        "beam hits differ between thread counts"
+    );
+    assert!(
+        runs[0] == bits(&pixel_hits(&g, &RayByRay { accel: &*brute })),
+        "beam hits differ from brute force"
+    );
+}
