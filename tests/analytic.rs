@@ -21,7 +21,7 @@
 //! (a cone cut by a plane). The lattice count of a region deviates from its
 //! area by at most the order of its perimeter in pixels; the test allows 1 %
 //! (the counts here, 4 000 to 18 000 pixels, come within 0.1 %), while
-//! using `r / d` for `tan(alpha)` would be off by 8 to 33 %.
+//! using `r / d` for `tan(alpha)` would be off by 1.6 to 33 %.
 
 use octobeam::accel::{self, AccelKind, BuildOptions};
 use octobeam::math::Vec3;
