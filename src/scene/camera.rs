@@ -158,8 +158,9 @@ mod tests {
     fn non_square_keeps_square_pixels_and_angle_on_rows() {
         let c = Camera::from_view(&view(5, 3)).unwrap();
         assert!((c.pitch - 1.0).abs() < 1e-15);
+        // tan(45 deg) rounds to 1 - 2^-53, so the pitch is not exactly 1.
         let (x, _) = c.pixel_centre(0, 1);
-        assert_eq!(x, -2.0);
+        assert!((x + 2.0).abs() < 1e-15, "{x}");
     }
 
     #[test]
@@ -198,6 +199,9 @@ mod tests {
         let c = Camera::from_view(&view(3, 3)).unwrap();
         // 2x2 sub-samples of pixel (1,1) sit at +-p/4 around its centre.
         let (x, y) = c.lattice_point(2.0 + 0.5, 2.0 + 0.5, 2);
-        assert_eq!((x, y), (-0.25, 0.25));
+        assert!(
+            (x + 0.25).abs() < 1e-15 && (y - 0.25).abs() < 1e-15,
+            "{x} {y}"
+        );
     }
 }
