@@ -176,7 +176,12 @@ proptest! {
         let v = view(from, rng.point(2.0), rng.point(1.0) + Vec3::new(0.0, 0.0, 0.01), angle);
         prop_assume!(Camera::from_view(&v).is_ok());
         let tree = OctreeOptions { max_objects, max_depth: 8 };
-        let beam = BeamOptions { threshold, neighbours: if seed % 2 == 0 { BeamNeighbours::Samet } else { BeamNeighbours::Links } };
+        let beam = BeamOptions {
+            threshold,
+            neighbours: if seed % 2 == 0 { BeamNeighbours::Samet } else { BeamNeighbours::Links },
+            list_below_cells: [0.0, 16.0, 1e9][(seed % 3) as usize],
+            time_phases: seed % 2 == 1,
+        };
         assert_beam_exact(&scene, &v, &SMALL, tree, beam, &format!("seed {seed}"));
     }
 }
@@ -269,6 +274,7 @@ fn thresholds_zero_one_and_huge_and_neighbour_finders() {
             let beam = BeamOptions {
                 threshold,
                 neighbours,
+                ..BeamOptions::default()
             };
             assert_beam_exact(
                 &scene,

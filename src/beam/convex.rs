@@ -14,12 +14,20 @@
 //! points within a distance `eps` outside the polygon, so a sample that
 //! rounding puts on the wrong side of a shared edge is found by both beams,
 //! never by neither (`beam-design.md`, "Staying exact").
+//!
+//! Polygons live inline (no allocation in the beam loop), with room for
+//! [`MAX_VERTICES`]; a clip that would exceed it first replaces the polygon
+//! by its bounding rectangle. A larger section is always safe: it only makes
+//! a beam carry extra samples, which the exact per-ray acceptance rejects.
 
 /// A screen point `(x, y)`.
 pub type Point = (f64, f64);
 
+/// Vertex capacity of a [`ConvexPolygon`].
+pub const MAX_VERTICES: usize = 12;
+
 /// The half-plane `c + nx * x + ny * y >= 0`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HalfPlane {
     pub c: f64,
     pub nx: f64,
@@ -48,118 +56,199 @@ impl HalfPlane {
     }
 }
 
-/// A convex polygon, counter-clockwise; `edges[i]` is the normalised
+/// Where a polygon lies relative to a half-plane.
+enum Side {
+    Inside,
+    Outside,
+    Straddling,
+}
+
+#[inline]
+fn inside(value: f64, strict: bool) -> bool {
+    if strict {
+        value > 0.0
+    } else {
+        value >= 0.0
+    }
+}
+
+/// A convex polygon, counter-clockwise; `edges()[i]` is the normalised
 /// half-plane whose boundary carries the edge from vertex `i` to vertex
 /// `i + 1`. Fewer than three vertices means empty.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Copy)]
 pub struct ConvexPolygon {
-    pub vertices: Vec<Point>,
-    pub edges: Vec<HalfPlane>,
+    len: usize,
+    vertices: [Point; MAX_VERTICES],
+    edges: [HalfPlane; MAX_VERTICES],
+}
+
+impl Default for ConvexPolygon {
+    fn default() -> ConvexPolygon {
+        ConvexPolygon {
+            len: 0,
+            vertices: [(0.0, 0.0); MAX_VERTICES],
+            edges: [HalfPlane::default(); MAX_VERTICES],
+        }
+    }
+}
+
+impl PartialEq for ConvexPolygon {
+    fn eq(&self, other: &ConvexPolygon) -> bool {
+        self.vertices() == other.vertices() && self.edges() == other.edges()
+    }
+}
+
+impl std::fmt::Debug for ConvexPolygon {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.debug_list().entries(self.vertices()).finish()
+    }
 }
 
 impl ConvexPolygon {
     /// The axis-aligned rectangle `[x0, x1] x [y0, y1]`.
     pub fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> ConvexPolygon {
-        ConvexPolygon {
-            vertices: vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1)],
-            edges: vec![
-                HalfPlane {
-                    c: -y0,
-                    nx: 0.0,
-                    ny: 1.0,
-                },
-                HalfPlane {
-                    c: x1,
-                    nx: -1.0,
-                    ny: 0.0,
-                },
-                HalfPlane {
-                    c: y1,
-                    nx: 0.0,
-                    ny: -1.0,
-                },
-                HalfPlane {
-                    c: -x0,
-                    nx: 1.0,
-                    ny: 0.0,
-                },
-            ],
-        }
+        let mut p = ConvexPolygon::default();
+        let side = |c, nx, ny| HalfPlane { c, nx, ny };
+        p.push((x0, y0), side(-y0, 0.0, 1.0));
+        p.push((x1, y0), side(x1, -1.0, 0.0));
+        p.push((x1, y1), side(y1, 0.0, -1.0));
+        p.push((x0, y1), side(-x0, 1.0, 0.0));
+        p
     }
 
-    /// The polygon with these counter-clockwise vertices, its edge lines
-    /// taken from the vertices.
+    /// The polygon with these counter-clockwise vertices (at most
+    /// [`MAX_VERTICES`]), its edge lines taken from the vertices.
     pub fn from_vertices(vertices: Vec<Point>) -> ConvexPolygon {
-        let n = vertices.len();
-        let edges = (0..n)
-            .map(|i| {
-                let (p, q) = (vertices[i], vertices[(i + 1) % n]);
-                let (nx, ny) = (p.1 - q.1, q.0 - p.0);
+        let n = vertices.len().min(MAX_VERTICES);
+        let mut p = ConvexPolygon::default();
+        for i in 0..n {
+            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+            let (nx, ny) = (a.1 - b.1, b.0 - a.0);
+            p.push(
+                a,
                 HalfPlane {
-                    c: -(nx * p.0 + ny * p.1),
+                    c: -(nx * a.0 + ny * a.1),
                     nx,
                     ny,
                 }
-                .normalized()
-            })
-            .collect();
-        ConvexPolygon { vertices, edges }
+                .normalized(),
+            );
+        }
+        p
+    }
+
+    pub fn vertices(&self) -> &[Point] {
+        &self.vertices[..self.len]
+    }
+
+    pub fn edges(&self) -> &[HalfPlane] {
+        &self.edges[..self.len]
+    }
+
+    #[inline]
+    fn push(&mut self, vertex: Point, edge: HalfPlane) {
+        self.vertices[self.len] = vertex;
+        self.edges[self.len] = edge;
+        self.len += 1;
     }
 
     pub fn is_empty(&self) -> bool {
-        self.vertices.len() < 3
+        self.len < 3
     }
 
     /// Signed area (positive for counter-clockwise).
     pub fn area(&self) -> f64 {
-        let n = self.vertices.len();
-        (0..n)
+        let v = self.vertices();
+        (0..v.len())
             .map(|i| {
-                let (a, b) = (self.vertices[i], self.vertices[(i + 1) % n]);
+                let (a, b) = (v[i], v[(i + 1) % v.len()]);
                 a.0 * b.1 - b.0 * a.1
             })
             .sum::<f64>()
             / 2.0
     }
 
+    /// The bounding rectangle: a superset with four vertices.
+    fn bounding_rectangle(&self) -> ConvexPolygon {
+        let (lo, hi) = self.vertices().iter().fold(
+            (
+                (f64::INFINITY, f64::INFINITY),
+                (f64::NEG_INFINITY, f64::NEG_INFINITY),
+            ),
+            |(lo, hi), p| {
+                (
+                    (lo.0.min(p.0), lo.1.min(p.1)),
+                    (hi.0.max(p.0), hi.1.max(p.1)),
+                )
+            },
+        );
+        ConvexPolygon::rectangle(lo.0, lo.1, hi.0, hi.1)
+    }
+
     /// The part of the polygon in `h` (Sutherland–Hodgman against one edge).
     pub fn clip(&self, h: &HalfPlane) -> ConvexPolygon {
-        self.clip_by(h, false)
+        self.clip_sequence(std::slice::from_ref(h), false)
     }
 
-    /// The part of the polygon strictly inside `h` (`value > 0`): a polygon
-    /// lying on the boundary line comes out empty.
-    pub fn clip_strict(&self, h: &HalfPlane) -> ConvexPolygon {
-        self.clip_by(h, true)
+    /// The part of the polygon inside every half-plane of `planes`.
+    pub fn clip_all(&self, planes: &[HalfPlane]) -> ConvexPolygon {
+        self.clip_sequence(planes, false)
     }
 
-    fn clip_by(&self, h: &HalfPlane, strict: bool) -> ConvexPolygon {
-        let n = self.vertices.len();
-        if n < 3 {
-            return ConvexPolygon::default();
+    /// The part of the polygon inside every half-plane of `planes`, the first
+    /// taken strictly when `strict_first` (`value > 0`: a polygon lying on
+    /// its boundary line comes out empty). Planes that keep or drop the whole
+    /// polygon cost no copy.
+    pub fn clip_sequence(&self, planes: &[HalfPlane], strict_first: bool) -> ConvexPolygon {
+        let mut clipped: Option<ConvexPolygon> = None;
+        for (i, h) in planes.iter().enumerate() {
+            let strict = strict_first && i == 0;
+            let current = clipped.as_ref().unwrap_or(self);
+            match current.side_of(h, strict) {
+                Side::Inside => {}
+                Side::Outside => return ConvexPolygon::default(),
+                Side::Straddling => clipped = Some(current.clip_straddling(h, strict)),
+            }
         }
-        let inside = |v: f64| if strict { v > 0.0 } else { v >= 0.0 };
-        let values: Vec<f64> = self.vertices.iter().map(|&p| h.value(p)).collect();
-        if values.iter().all(|&v| inside(v)) {
-            return self.clone();
+        clipped.unwrap_or(*self)
+    }
+
+    fn side_of(&self, h: &HalfPlane, strict: bool) -> Side {
+        if self.len < 3 {
+            return Side::Outside;
         }
-        if !values.iter().any(|&v| inside(v)) {
-            return ConvexPolygon::default();
+        let (mut any_in, mut all_in) = (false, true);
+        for &p in self.vertices() {
+            let inside = inside(h.value(p), strict);
+            any_in |= inside;
+            all_in &= inside;
         }
+        match (any_in, all_in) {
+            (_, true) => Side::Inside,
+            (false, _) => Side::Outside,
+            _ => Side::Straddling,
+        }
+    }
+
+    /// Sutherland–Hodgman against one edge that has vertices on both sides.
+    fn clip_straddling(&self, h: &HalfPlane, strict: bool) -> ConvexPolygon {
+        if self.len == MAX_VERTICES {
+            return self
+                .bounding_rectangle()
+                .clip_sequence(std::slice::from_ref(h), strict);
+        }
+        let n = self.len;
         let clip_line = h.normalized();
-        let mut out = ConvexPolygon {
-            vertices: Vec::with_capacity(n + 1),
-            edges: Vec::with_capacity(n + 1),
-        };
+        let mut out = ConvexPolygon::default();
         for i in 0..n {
             let j = (i + 1) % n;
             let (p, q) = (self.vertices[i], self.vertices[j]);
-            let (vp, vq) = (values[i], values[j]);
+            let (vp, vq) = (h.value(p), h.value(q));
             let crossing = || {
                 let s = vp / (vp - vq);
                 (p.0 + (q.0 - p.0) * s, p.1 + (q.1 - p.1) * s)
             };
-            match (inside(vp), inside(vq)) {
+            match (inside(vp, strict), inside(vq, strict)) {
                 (true, true) => out.push(p, self.edges[i]),
                 (true, false) => {
                     out.push(p, self.edges[i]);
@@ -172,32 +261,15 @@ impl ConvexPolygon {
         out
     }
 
-    fn push(&mut self, vertex: Point, edge: HalfPlane) {
-        self.vertices.push(vertex);
-        self.edges.push(edge);
-    }
-
-    /// The part of the polygon inside every half-plane of `planes`.
-    pub fn clip_all(&self, planes: &[HalfPlane]) -> ConvexPolygon {
-        let mut out = self.clone();
-        for h in planes {
-            if out.is_empty() {
-                break;
-            }
-            out = out.clip(h);
-        }
-        out
-    }
-
     /// Whether `p` lies inside the polygon grown by `eps`.
     #[inline]
     pub fn contains_widened(&self, p: Point, eps: f64) -> bool {
-        self.vertices.len() >= 3 && self.edges.iter().all(|e| e.value(p) >= -eps)
+        self.len >= 3 && self.edges().iter().all(|e| e.value(p) >= -eps)
     }
 
     /// `(min, max)` of the polygon's `y`.
     pub fn y_range(&self) -> (f64, f64) {
-        self.vertices
+        self.vertices()
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
                 (lo.min(p.1), hi.max(p.1))
@@ -207,11 +279,11 @@ impl ConvexPolygon {
     /// `(min, max)` of `x` over the part of the polygon with `y` in `[y0, y1]`,
     /// or `None` when that part is empty.
     pub fn x_range_in_band(&self, y0: f64, y1: f64) -> Option<(f64, f64)> {
-        let n = self.vertices.len();
+        let v = self.vertices();
         let mut range = (f64::INFINITY, f64::NEG_INFINITY);
         let mut include = |x: f64| range = (range.0.min(x), range.1.max(x));
-        for i in 0..n {
-            let (p, q) = (self.vertices[i], self.vertices[(i + 1) % n]);
+        for i in 0..v.len() {
+            let (p, q) = (v[i], v[(i + 1) % v.len()]);
             if (y0..=y1).contains(&p.1) {
                 include(p.0);
             }
@@ -264,7 +336,7 @@ mod tests {
         let clipped = tri.clip_all(&sides);
         // At height y the triangle spans x in [-y, 1 + y]: inside the square
         // it is the full-width band 0 <= y <= 0.5.
-        for &(x, y) in &clipped.vertices {
+        for &(x, y) in clipped.vertices() {
             assert!((-1e-12..=1.0 + 1e-12).contains(&x) && (-1e-12..=1.0 + 1e-12).contains(&y));
         }
         assert!(
@@ -357,7 +429,36 @@ mod tests {
                 ny: -1.0,
             });
         assert!(p.contains_widened((0.2, 0.3), 0.0));
-        assert_eq!(p.vertices.len(), p.edges.len());
+        assert_eq!(p.vertices().len(), p.edges().len());
+    }
+
+    #[test]
+    fn overflow_falls_back_to_a_conservative_bounding_rectangle() {
+        // Clip a square by many lines cutting tiny corners until the vertex
+        // capacity is exceeded: the result must still hold every point of the
+        // exact intersection.
+        let mut p = ConvexPolygon::rectangle(-1.0, -1.0, 1.0, 1.0);
+        let mut planes = vec![];
+        for i in 0..64 {
+            let a = i as f64 * std::f64::consts::TAU / 64.0;
+            planes.push(HalfPlane {
+                c: 1.0,
+                nx: -a.cos(),
+                ny: -a.sin(),
+            });
+        }
+        for h in &planes {
+            p = p.clip(h);
+        }
+        for i in 0..100 {
+            let q = (
+                (i as f64 * 0.37).sin() * 0.99,
+                (i as f64 * 0.53).cos() * 0.99,
+            );
+            if planes.iter().all(|h| h.value(q) >= 0.0) {
+                assert!(p.contains_widened(q, 0.0));
+            }
+        }
     }
 
     #[test]

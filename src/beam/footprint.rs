@@ -66,7 +66,7 @@ pub fn face_footprint(camera: &Camera, bounds: &Aabb, face: Face, sign: f64) -> 
 /// The part of `polygon` whose rays cross the face: strictly in front along
 /// the face's axis, and inside the four edge half-planes.
 pub fn clip_to_footprint(polygon: &ConvexPolygon, planes: &[HalfPlane; 5]) -> ConvexPolygon {
-    polygon.clip_strict(&planes[0]).clip_all(&planes[1..])
+    polygon.clip_sequence(planes, true)
 }
 
 /// Whether rays from the eye can leave `bounds` through `face`: the eye is on

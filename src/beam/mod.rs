@@ -3,8 +3,11 @@
 //! generalised to any camera as in `beam-design.md`.
 //!
 //! A beam is a convex polygon in screen space plus the samples it carries:
-//! implicitly all samples inside the polygon, or, after an occupied leaf, an
-//! explicit list of the samples still unfinished. Each screen tile starts as
+//! implicitly all samples inside the polygon, or an explicit list (after an
+//! occupied leaf, the samples still unfinished; or, once the polygon has
+//! become small, the few samples it holds). A list is split among the pieces
+//! of a beam when the beam splits, each piece keeping the samples inside it
+//! and shrinking to their bounding box; a piece left with no sample ends. Each screen tile starts as
 //! one beam: in the leaf holding the eye when the eye is inside the root box,
 //! otherwise through each front face of the root, split by the leaves on that
 //! face. In a leaf:
@@ -37,13 +40,14 @@ pub mod scan;
 use crate::accel::octree::{Face, NeighbourLinks, NodeId, Octree, NO_NODE};
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
-use crate::math::Ray;
+use crate::math::{Aabb, Ray, Vec3};
 use crate::render::sampling::{SampleGrid, Tile};
+use crate::scene::Camera;
 use crate::stats::TraceStats;
 use crate::visibility::PrimaryVisibility;
-use convex::ConvexPolygon;
+use convex::{ConvexPolygon, Point};
 use footprint::{can_exit_through, clip_to_footprint, exit_sign, face_footprint};
-use std::rc::Rc;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// How beams find the neighbour across a face.
@@ -61,6 +65,10 @@ pub struct BeamOptions {
     /// Below this many unfinished samples after an occupied leaf, trace them one by one.
     pub threshold: usize,
     pub neighbours: BeamNeighbours,
+    /// A beam whose section is smaller than this many sample cells lists its samples.
+    pub list_below_cells: f64,
+    /// Time the phases (enumeration, intersection, hand-off) into the counters.
+    pub time_phases: bool,
 }
 
 impl Default for BeamOptions {
@@ -68,17 +76,18 @@ impl Default for BeamOptions {
         BeamOptions {
             threshold: 8,
             neighbours: BeamNeighbours::Links,
+            list_below_cells: 16.0,
+            time_phases: false,
         }
     }
 }
 
 /// The samples a beam carries.
-#[derive(Clone)]
 enum Samples {
     /// Every sample of the tile inside the polygon.
     All,
-    /// These tile slots, where inside the polygon.
-    List(Rc<Vec<u32>>),
+    /// These tile slots (all inside the polygon).
+    List(Vec<u32>),
 }
 
 struct Beam {
@@ -95,14 +104,65 @@ pub struct BeamTracer<'a> {
     /// Finishes the rays handed over below the threshold.
     individual: &'a dyn Accelerator,
     options: BeamOptions,
+    /// Every object's screen rectangle for the camera it was made for.
+    rectangles: OnceLock<(Camera, Vec<ScreenRectangle>)>,
 }
 
-/// Per-tile state: each sample's ray (made on first use), best hit so far,
-/// and the last leaf it was tested against.
-struct TileState {
+/// Everything one tile's traversal works with: the grid and tile, the
+/// membership tolerance, each sample's screen point, ray (made on first use),
+/// best hit so far and last leaf tested, the stack of pending beams and the
+/// counters.
+struct TileTrace<'g> {
+    grid: &'g SampleGrid,
+    tile: &'g Tile,
+    eps: f64,
+    /// Area of one sample cell on the screen.
+    cell_area: f64,
+    points: Vec<Point>,
     rays: Vec<Option<Ray>>,
     best: Vec<Option<Hit>>,
     last_leaf: Vec<NodeId>,
+    stack: Vec<Beam>,
+    leaves: Vec<NodeId>,
+    stats: &'g mut TraceStats,
+}
+
+impl TileTrace<'_> {
+    fn ray(&mut self, s: usize) -> Ray {
+        *self.rays[s].get_or_insert_with(|| {
+            self.grid
+                .camera
+                .primary_ray(self.points[s].0, self.points[s].1)
+        })
+    }
+
+    /// Starts a phase timer when phases are timed.
+    fn timer(&self, options: &BeamOptions) -> Option<Instant> {
+        options.time_phases.then(Instant::now)
+    }
+}
+
+/// Adds the time since `start` (if timing) to `total`.
+fn stop_timer(start: Option<Instant>, total: &mut u64) {
+    if let Some(start) = start {
+        *total += start.elapsed().as_nanos() as u64;
+    }
+}
+
+/// `(min, max)` corners of the bounding box of some points.
+fn bounding_box(points: impl Iterator<Item = Point>) -> (Point, Point) {
+    points.fold(
+        (
+            (f64::INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| {
+            (
+                (lo.0.min(p.0), lo.1.min(p.1)),
+                (hi.0.max(p.0), hi.1.max(p.1)),
+            )
+        },
+    )
 }
 
 impl<'a> BeamTracer<'a> {
@@ -122,7 +182,23 @@ impl<'a> BeamTracer<'a> {
             links,
             individual,
             options,
+            rectangles: OnceLock::new(),
         }
+    }
+
+    /// The screen rectangles of all objects for `camera`, made once for the
+    /// first camera seen; `None` for any other camera.
+    fn rectangles_for(&self, camera: &Camera) -> Option<&[ScreenRectangle]> {
+        let (made_for, rects) = self.rectangles.get_or_init(|| {
+            let rects = self
+                .tree
+                .object_bounds
+                .iter()
+                .map(|b| screen_rectangle(camera, b))
+                .collect();
+            (camera.clone(), rects)
+        });
+        same_camera(made_for, camera).then_some(rects.as_slice())
     }
 
     fn neighbour(&self, leaf: NodeId, face: Face, stats: &mut TraceStats) -> Option<NodeId> {
@@ -136,63 +212,92 @@ impl<'a> BeamTracer<'a> {
         }
     }
 
+    /// Pushes a beam into `leaf` with the part of `samples` inside `polygon`;
+    /// a small section lists its samples, a listed beam shrinks to their
+    /// bounding box, and a beam with no sample is dropped.
+    fn push(&self, t: &mut TileTrace, leaf: NodeId, polygon: ConvexPolygon, samples: &Samples) {
+        let eps = t.eps;
+        let list: Vec<u32> = match samples {
+            Samples::All if polygon.area() >= self.options.list_below_cells * t.cell_area => {
+                t.stats.beam.beams_created += 1;
+                t.stack.push(Beam {
+                    leaf,
+                    polygon,
+                    samples: Samples::All,
+                });
+                return;
+            }
+            Samples::All => {
+                let mut list = Vec::new();
+                scan::for_each_sample(t.grid, t.tile, &polygon, eps, |a, b, _| {
+                    list.push(t.tile.slot(a, b) as u32)
+                });
+                t.stats.beam.samples_enumerated += list.len() as u64;
+                list
+            }
+            Samples::List(parent) => parent
+                .iter()
+                .copied()
+                .filter(|&s| polygon.contains_widened(t.points[s as usize], eps))
+                .collect(),
+        };
+        if list.is_empty() {
+            return;
+        }
+        let (lo, hi) = bounding_box(list.iter().map(|&s| t.points[s as usize]));
+        let polygon = polygon.clip_all(
+            ConvexPolygon::rectangle(lo.0 - eps, lo.1 - eps, hi.0 + eps, hi.1 + eps).edges(),
+        );
+        t.stats.beam.beams_created += 1;
+        t.stack.push(Beam {
+            leaf,
+            polygon,
+            samples: Samples::List(list),
+        });
+    }
+
     /// Sends `polygon` into `node` through its face `face` (crossed in
     /// direction `sign`): to the node itself if it is a leaf, else split by
     /// the faces of its leaves on that face.
-    #[allow(clippy::too_many_arguments)]
     fn enter(
         &self,
-        grid: &SampleGrid,
+        t: &mut TileTrace,
         node: NodeId,
         face: Face,
         sign: f64,
         polygon: ConvexPolygon,
         samples: &Samples,
-        stack: &mut Vec<Beam>,
-        stats: &mut TraceStats,
     ) {
         if self.tree.node(node).is_leaf() {
-            stats.beam.beams_created += 1;
-            stack.push(Beam {
-                leaf: node,
-                polygon,
-                samples: samples.clone(),
-            });
+            self.push(t, node, polygon, samples);
             return;
         }
-        let mut leaves = Vec::new();
+        let mut leaves = std::mem::take(&mut t.leaves);
+        leaves.clear();
         self.tree.leaves_on_face(node, face, &mut leaves);
-        let before = stack.len();
-        for leaf in leaves {
+        let mut pieces = 0;
+        for &leaf in &leaves {
             let bounds = self.tree.node(leaf).bounds;
-            let piece = polygon.clip_all(&face_footprint(&grid.camera, &bounds, face, sign)[1..]);
+            let piece = polygon.clip_all(&face_footprint(&t.grid.camera, &bounds, face, sign)[1..]);
             if !piece.is_empty() {
-                stack.push(Beam {
-                    leaf,
-                    polygon: piece,
-                    samples: samples.clone(),
-                });
+                pieces += 1;
+                self.push(t, leaf, piece, samples);
             }
         }
-        let pieces = (stack.len() - before) as u64;
-        stats.beam.beams_created += pieces;
-        stats.beam.splits += pieces.saturating_sub(1);
+        t.leaves = leaves;
+        t.stats.beam.splits += (pieces as u64).saturating_sub(1);
     }
 
-    /// The initial beams of a tile.
-    fn start(&self, grid: &SampleGrid, tile: &Tile, stack: &mut Vec<Beam>, stats: &mut TraceStats) {
-        let camera = &grid.camera;
-        let (x0, y0) = camera.lattice_point(tile.a0 as f64, tile.b0 as f64, grid.k);
-        let (x1, y1) = camera.lattice_point(tile.a1 as f64, tile.b1 as f64, grid.k);
+    /// The initial beams of the tile.
+    fn start(&self, t: &mut TileTrace) {
+        let (camera, tile, k) = (&t.grid.camera, t.tile, t.grid.k);
+        let (x0, y0) = camera.lattice_point(tile.a0 as f64, tile.b0 as f64, k);
+        let (x1, y1) = camera.lattice_point(tile.a1 as f64, tile.b1 as f64, k);
         let screen = ConvexPolygon::rectangle(x0, y1, x1, y0);
         let root = self.tree.root();
         if root.bounds.contains(camera.eye) {
-            stats.beam.beams_created += 1;
-            stack.push(Beam {
-                leaf: self.tree.leaf_at_point(camera.eye),
-                polygon: screen,
-                samples: Samples::All,
-            });
+            let leaf = self.tree.leaf_at_point(camera.eye);
+            self.push(t, leaf, screen, &Samples::All);
             return;
         }
         for face in Face::ALL {
@@ -206,84 +311,159 @@ impl<'a> BeamTracer<'a> {
                 continue;
             }
             let sign = -exit_sign(face);
-            let piece =
-                clip_to_footprint(&screen, &face_footprint(camera, &root.bounds, face, sign));
+            let piece = clip_to_footprint(
+                &screen,
+                &face_footprint(&t.grid.camera, &root.bounds, face, sign),
+            );
             if !piece.is_empty() {
-                self.enter(grid, 0, face, sign, piece, &Samples::All, stack, stats);
+                self.enter(t, 0, face, sign, piece, &Samples::All);
             }
         }
     }
 
-    /// Tests the beam's samples against an occupied leaf; returns the slots
-    /// still unfinished.
-    fn test_samples(
-        &self,
-        grid: &SampleGrid,
-        tile: &Tile,
-        beam: &Beam,
-        eps: f64,
-        state: &mut TileState,
-        stats: &mut TraceStats,
-    ) -> Vec<u32> {
-        let timer = Instant::now();
-        let mut found: Vec<u32> = Vec::new();
-        match &beam.samples {
-            Samples::All => scan::for_each_sample(grid, tile, &beam.polygon, eps, |a, b, _| {
-                found.push(tile.slot(a, b) as u32)
-            }),
-            Samples::List(list) => found.extend(list.iter().copied().filter(|&slot| {
-                let (a, b) = (tile.a0 + slot % tile.width(), tile.b0 + slot / tile.width());
-                beam.polygon.contains_widened(grid.screen_point(a, b), eps)
-            })),
-        }
-        let timer = split_timer(timer, &mut stats.beam.enumeration_nanos);
-        stats.beam.samples_enumerated += found.len() as u64;
-        let node = self.tree.node(beam.leaf);
-        let objects = self.tree.objects(beam.leaf);
-        found.retain(|&slot| {
+    /// Tests the beam's samples against its occupied leaf; returns the
+    /// samples still unfinished.
+    fn test_samples(&self, t: &mut TileTrace, beam: Beam) -> Vec<u32> {
+        let timer = t.timer(&self.options);
+        let mut found: Vec<u32> = match beam.samples {
+            Samples::All => {
+                let mut found = Vec::new();
+                scan::for_each_sample(t.grid, t.tile, &beam.polygon, t.eps, |a, b, _| {
+                    found.push(t.tile.slot(a, b) as u32)
+                });
+                t.stats.beam.samples_enumerated += found.len() as u64;
+                found
+            }
+            Samples::List(list) => list,
+        };
+        stop_timer(timer, &mut t.stats.beam.enumeration_nanos);
+        let timer = t.timer(&self.options);
+        // Samples another beam already tested against this leaf are not tested again.
+        let mut fresh = Vec::with_capacity(found.len());
+        for &slot in &found {
             let s = slot as usize;
-            let ray = *state.rays[s].get_or_insert_with(|| {
-                let (a, b) = (tile.a0 + slot % tile.width(), tile.b0 + slot / tile.width());
-                grid.ray(a, b)
-            });
-            if state.last_leaf[s] == beam.leaf {
-                stats.beam.samples_tested_again += 1;
+            if t.last_leaf[s] == beam.leaf {
+                t.stats.beam.samples_tested_again += 1;
             } else {
-                state.last_leaf[s] = beam.leaf;
-                stats.primary.intersection_tests += objects.len() as u64;
-                for &o in objects {
-                    if let Some(t) = self.objects[o as usize].intersect(&ray) {
-                        state.best[s] = Hit::earliest(state.best[s], Some(Hit { t, object: o }));
-                    }
+                t.last_leaf[s] = beam.leaf;
+                fresh.push(s);
+            }
+        }
+        // Each object is tested only by the samples inside its box's screen
+        // rectangle: a ray outside it cannot meet the box.
+        let rects = self.rectangles_for(&t.grid.camera);
+        for &o in self.tree.objects(beam.leaf) {
+            let rect = match rects {
+                Some(rects) => rects[o as usize],
+                None => screen_rectangle(&t.grid.camera, &self.tree.object_bounds[o as usize]),
+            };
+            let object = &self.objects[o as usize];
+            for &s in &fresh {
+                if !rect.contains(t.points[s], t.eps) {
+                    continue;
+                }
+                t.stats.primary.intersection_tests += 1;
+                let ray = t.ray(s);
+                if let Some(hit_t) = object.intersect(&ray) {
+                    t.best[s] = Hit::earliest(
+                        t.best[s],
+                        Some(Hit {
+                            t: hit_t,
+                            object: o,
+                        }),
+                    );
                 }
             }
-            let (_, t_exit) = node.bounds.slab_unclipped(&ray);
-            !state.best[s].is_some_and(|h| h.t <= t_exit)
+        }
+        let bounds = self.tree.node(beam.leaf).bounds;
+        found.retain(|&slot| {
+            let s = slot as usize;
+            match t.best[s] {
+                Some(hit) => hit.t > bounds.slab_unclipped(&t.ray(s)).1,
+                None => true,
+            }
         });
-        split_timer(timer, &mut stats.beam.intersection_nanos);
+        stop_timer(timer, &mut t.stats.beam.intersection_nanos);
         found
     }
 
-    /// Finishes `slots` one by one.
-    fn hand_off(&self, slots: &[u32], state: &mut TileState, stats: &mut TraceStats) {
-        let timer = Instant::now();
-        stats.beam.rays_handed_off += slots.len() as u64;
-        for &slot in slots {
+    /// Finishes these samples one by one.
+    fn hand_off(&self, t: &mut TileTrace, samples: &[u32]) {
+        let timer = t.timer(&self.options);
+        t.stats.beam.rays_handed_off += samples.len() as u64;
+        for &slot in samples {
             let s = slot as usize;
-            if let Some(ray) = &state.rays[s] {
-                let hit = self.individual.intersect(ray, &mut stats.primary);
-                state.best[s] = Hit::earliest(state.best[s], hit);
-            }
+            let ray = t.ray(s);
+            let hit = self.individual.intersect(&ray, &mut t.stats.primary);
+            t.best[s] = Hit::earliest(t.best[s], hit);
         }
-        split_timer(timer, &mut stats.beam.handoff_nanos);
+        stop_timer(timer, &mut t.stats.beam.handoff_nanos);
     }
 }
 
-/// Adds the time since `start` to `total` and returns a fresh start.
-fn split_timer(start: Instant, total: &mut u64) -> Instant {
-    let now = Instant::now();
-    *total += (now - start).as_nanos() as u64;
-    now
+/// An axis-aligned screen rectangle, or the whole screen.
+#[derive(Clone, Copy)]
+struct ScreenRectangle {
+    min: Point,
+    max: Point,
+}
+
+impl ScreenRectangle {
+    /// Whether `p` is in the rectangle grown by `eps` relative to its size
+    /// of coordinates.
+    #[inline]
+    fn contains(&self, p: Point, eps: f64) -> bool {
+        let grow = eps * (1.0 + p.0.abs().max(p.1.abs()));
+        self.min.0 - grow <= p.0
+            && p.0 <= self.max.0 + grow
+            && self.min.1 - grow <= p.1
+            && p.1 <= self.max.1 + grow
+    }
+}
+
+/// Whether two cameras are the same to the bit.
+fn same_camera(a: &Camera, b: &Camera) -> bool {
+    let bits = |c: &Camera| {
+        [c.eye, c.forward, c.right, c.up].map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+    };
+    bits(a) == bits(b)
+}
+
+/// The screen rectangle holding the projection of `bounds` (the whole
+/// screen when the box reaches the eye plane); membership tests grow it by
+/// the beam tolerance.
+fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
+    let mut corners = [(0.0, 0.0); 8];
+    for corner in 0..8 {
+        let c = Vec3::new(
+            if corner & 1 == 0 {
+                bounds.min.x
+            } else {
+                bounds.max.x
+            },
+            if corner & 2 == 0 {
+                bounds.min.y
+            } else {
+                bounds.max.y
+            },
+            if corner & 4 == 0 {
+                bounds.min.z
+            } else {
+                bounds.max.z
+            },
+        );
+        match camera.project_direction(c - camera.eye) {
+            Some(p) => corners[corner] = p,
+            None => {
+                return ScreenRectangle {
+                    min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
+                    max: (f64::INFINITY, f64::INFINITY),
+                }
+            }
+        }
+    }
+    let (min, max) = bounding_box(corners.into_iter());
+    ScreenRectangle { min, max }
 }
 
 impl PrimaryVisibility for BeamTracer<'_> {
@@ -295,31 +475,39 @@ impl PrimaryVisibility for BeamTracer<'_> {
         stats: &mut TraceStats,
     ) {
         let n = tile.len();
-        let mut state = TileState {
-            rays: vec![None; n],
-            best: vec![None; n],
-            last_leaf: vec![NO_NODE; n],
-        };
         let (x0, y0) = grid
             .camera
             .lattice_point(tile.a0 as f64, tile.b0 as f64, grid.k);
-        let eps = 1e-9 * x0.abs().max(y0.abs()).max(1.0);
-        let mut stack = Vec::new();
-        self.start(grid, tile, &mut stack, stats);
-        while let Some(beam) = stack.pop() {
-            stats.beam.leaves_visited += 1;
-            stats.primary.leaves_visited += 1;
-            stats.primary.traversal_steps += 1;
+        let cell = grid.camera.pitch / grid.k as f64;
+        let mut t = TileTrace {
+            grid,
+            tile,
+            eps: 1e-9 * x0.abs().max(y0.abs()).max(1.0),
+            cell_area: cell * cell,
+            points: tile.cells().map(|(a, b)| grid.screen_point(a, b)).collect(),
+            rays: vec![None; n],
+            best: vec![None; n],
+            last_leaf: vec![NO_NODE; n],
+            stack: Vec::new(),
+            leaves: Vec::new(),
+            stats,
+        };
+        self.start(&mut t);
+        while let Some(beam) = t.stack.pop() {
+            t.stats.beam.leaves_visited += 1;
+            t.stats.primary.leaves_visited += 1;
+            t.stats.primary.traversal_steps += 1;
             let node = *self.tree.node(beam.leaf);
+            let (leaf, polygon) = (beam.leaf, beam.polygon);
             let samples = if node.object_count > 0 {
-                let unfinished = self.test_samples(grid, tile, &beam, eps, &mut state, stats);
-                if unfinished.len() < self.options.threshold {
-                    self.hand_off(&unfinished, &mut state, stats);
+                let unfinished = self.test_samples(&mut t, beam);
+                if unfinished.len() < self.options.threshold.max(1) {
+                    self.hand_off(&mut t, &unfinished);
                     continue;
                 }
-                Samples::List(Rc::new(unfinished))
+                Samples::List(unfinished)
             } else {
-                stats.primary.empty_leaves_visited += 1;
+                t.stats.primary.empty_leaves_visited += 1;
                 beam.samples
             };
             for face in Face::ALL {
@@ -328,26 +516,17 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 }
                 let sign = exit_sign(face);
                 let piece = clip_to_footprint(
-                    &beam.polygon,
+                    &polygon,
                     &face_footprint(&grid.camera, &node.bounds, face, sign),
                 );
                 if piece.is_empty() {
                     continue;
                 }
-                if let Some(next) = self.neighbour(beam.leaf, face, stats) {
-                    self.enter(
-                        grid,
-                        next,
-                        face.opposite(),
-                        sign,
-                        piece,
-                        &samples,
-                        &mut stack,
-                        stats,
-                    );
+                if let Some(next) = self.neighbour(leaf, face, t.stats) {
+                    self.enter(&mut t, next, face.opposite(), sign, piece, &samples);
                 }
             }
         }
-        hits.copy_from_slice(&state.best);
+        hits.copy_from_slice(&t.best);
     }
 }

@@ -52,6 +52,12 @@ impl Tile {
         (b - self.b0) as usize * self.width() as usize + (a - self.a0) as usize
     }
 
+    /// The cell of slot `slot` (the inverse of [`Tile::slot`]).
+    pub fn cell(&self, slot: usize) -> (u32, u32) {
+        let w = self.width() as usize;
+        (self.a0 + (slot % w) as u32, self.b0 + (slot / w) as u32)
+    }
+
     /// The tile's cells in sample order.
     pub fn cells(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
         (self.b0..self.b1).flat_map(move |b| (self.a0..self.a1).map(move |a| (a, b)))
