@@ -7,7 +7,7 @@
 
 use octobeam::accel::octree::{Octree, OctreeOptions};
 use octobeam::accel::{self, AccelKind, Hit};
-use octobeam::beam::{BeamNeighbours, BeamOptions, BeamTracer};
+use octobeam::beam::{BeamNeighbours, BeamOptions, BeamTracer, Restart};
 use octobeam::hits::pixel_hits;
 use octobeam::math::Vec3;
 use octobeam::render::sampling::SampleGrid;
@@ -56,7 +56,8 @@ fn assert_beam_exact(
     let g = grid(view, case);
     let expected = bits(&pixel_hits(&g, &RayByRay { accel: &*brute }));
     let tree = Octree::build(&scene.objects, tree_options);
-    let tracer = BeamTracer::new(&scene.objects, &tree, &*brute, beam);
+    let restart = Restart(&*brute);
+    let tracer = BeamTracer::new(&scene.objects, &tree, &restart, beam);
     let got = bits(&pixel_hits(&g, &tracer));
     let w = g.lattice_width() as usize;
     for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
@@ -351,7 +352,8 @@ fn same_hits_for_any_thread_count() {
     let scene = load("balls-4");
     let brute = accel::build(AccelKind::Brute, &scene, &Default::default());
     let tree = Octree::build(&scene.objects, TREE);
-    let tracer = BeamTracer::new(&scene.objects, &tree, &*brute, BeamOptions::default());
+    let restart = Restart(&*brute);
+    let tracer = BeamTracer::new(&scene.objects, &tree, &restart, BeamOptions::default());
     let case = Case {
         width: 48,
         height: 40,

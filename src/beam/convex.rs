@@ -24,7 +24,7 @@
 pub type Point = (f64, f64);
 
 /// Vertex capacity of a [`ConvexPolygon`].
-pub const MAX_VERTICES: usize = 12;
+pub const MAX_VERTICES: usize = 10;
 
 /// The half-plane `c + nx * x + ny * y >= 0`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -78,6 +78,9 @@ fn inside(value: f64, strict: bool) -> bool {
 #[derive(Clone, Copy)]
 pub struct ConvexPolygon {
     len: usize,
+    /// Bounding box of the vertices, for quick half-plane classification.
+    lo: Point,
+    hi: Point,
     vertices: [Point; MAX_VERTICES],
     edges: [HalfPlane; MAX_VERTICES],
 }
@@ -86,6 +89,8 @@ impl Default for ConvexPolygon {
     fn default() -> ConvexPolygon {
         ConvexPolygon {
             len: 0,
+            lo: (f64::INFINITY, f64::INFINITY),
+            hi: (f64::NEG_INFINITY, f64::NEG_INFINITY),
             vertices: [(0.0, 0.0); MAX_VERTICES],
             edges: [HalfPlane::default(); MAX_VERTICES],
         }
@@ -147,6 +152,8 @@ impl ConvexPolygon {
 
     #[inline]
     fn push(&mut self, vertex: Point, edge: HalfPlane) {
+        self.lo = (self.lo.0.min(vertex.0), self.lo.1.min(vertex.1));
+        self.hi = (self.hi.0.max(vertex.0), self.hi.1.max(vertex.1));
         self.vertices[self.len] = vertex;
         self.edges[self.len] = edge;
         self.len += 1;
@@ -187,27 +194,31 @@ impl ConvexPolygon {
 
     /// The part of the polygon in `h` (Sutherland–Hodgman against one edge).
     pub fn clip(&self, h: &HalfPlane) -> ConvexPolygon {
-        self.clip_sequence(std::slice::from_ref(h), false)
+        self.clip_sequence(std::iter::once(*h), false)
     }
 
     /// The part of the polygon inside every half-plane of `planes`.
     pub fn clip_all(&self, planes: &[HalfPlane]) -> ConvexPolygon {
-        self.clip_sequence(planes, false)
+        self.clip_sequence(planes.iter().copied(), false)
     }
 
     /// The part of the polygon inside every half-plane of `planes`, the first
     /// taken strictly when `strict_first` (`value > 0`: a polygon lying on
     /// its boundary line comes out empty). Planes that keep or drop the whole
     /// polygon cost no copy.
-    pub fn clip_sequence(&self, planes: &[HalfPlane], strict_first: bool) -> ConvexPolygon {
+    pub fn clip_sequence(
+        &self,
+        planes: impl IntoIterator<Item = HalfPlane>,
+        strict_first: bool,
+    ) -> ConvexPolygon {
         let mut clipped: Option<ConvexPolygon> = None;
-        for (i, h) in planes.iter().enumerate() {
+        for (i, h) in planes.into_iter().enumerate() {
             let strict = strict_first && i == 0;
             let current = clipped.as_ref().unwrap_or(self);
-            match current.side_of(h, strict) {
+            match current.side_of(&h, strict) {
                 Side::Inside => {}
                 Side::Outside => return ConvexPolygon::default(),
-                Side::Straddling => clipped = Some(current.clip_straddling(h, strict)),
+                Side::Straddling => clipped = Some(current.clip_straddling(&h, strict)),
             }
         }
         clipped.unwrap_or(*self)
@@ -215,6 +226,15 @@ impl ConvexPolygon {
 
     fn side_of(&self, h: &HalfPlane, strict: bool) -> Side {
         if self.len < 3 {
+            return Side::Outside;
+        }
+        // The extreme values over the bounding box decide most cases at once.
+        let (x0, x1) = (h.nx * self.lo.0, h.nx * self.hi.0);
+        let (y0, y1) = (h.ny * self.lo.1, h.ny * self.hi.1);
+        if inside(h.c + x0.min(x1) + y0.min(y1), strict) {
+            return Side::Inside;
+        }
+        if !inside(h.c + x0.max(x1) + y0.max(y1), strict) {
             return Side::Outside;
         }
         let (mut any_in, mut all_in) = (false, true);
@@ -231,12 +251,9 @@ impl ConvexPolygon {
     }
 
     /// Sutherland–Hodgman against one edge that has vertices on both sides.
+    /// Should the result not fit (a nearly degenerate polygon can cross the
+    /// line more than twice), the bounding rectangle is clipped instead.
     fn clip_straddling(&self, h: &HalfPlane, strict: bool) -> ConvexPolygon {
-        if self.len == MAX_VERTICES {
-            return self
-                .bounding_rectangle()
-                .clip_sequence(std::slice::from_ref(h), strict);
-        }
         let n = self.len;
         let clip_line = h.normalized();
         let mut out = ConvexPolygon::default();
@@ -244,11 +261,17 @@ impl ConvexPolygon {
             let j = (i + 1) % n;
             let (p, q) = (self.vertices[i], self.vertices[j]);
             let (vp, vq) = (h.value(p), h.value(q));
+            let (p_in, q_in) = (inside(vp, strict), inside(vq, strict));
+            if out.len + (p_in as usize) + (p_in != q_in) as usize > MAX_VERTICES {
+                return self
+                    .bounding_rectangle()
+                    .clip_sequence(std::iter::once(*h), strict);
+            }
             let crossing = || {
                 let s = vp / (vp - vq);
                 (p.0 + (q.0 - p.0) * s, p.1 + (q.1 - p.1) * s)
             };
-            match (inside(vp, strict), inside(vq, strict)) {
+            match (p_in, q_in) {
                 (true, true) => out.push(p, self.edges[i]),
                 (true, false) => {
                     out.push(p, self.edges[i]);

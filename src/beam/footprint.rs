@@ -12,8 +12,8 @@
 //! side), needs no clipping to the eye plane, and stays right when the eye
 //! lies on the face's plane: the footprint becomes the half-screen `s d_a >= 0`.
 //!
-//! The first half-plane, `s d_a >= 0`, is to be applied strictly (see
-//! [`clip_to_footprint`]): rays parallel to the face's plane never cross it,
+//! The first half-plane, `s d_a >= 0`, is applied strictly (see
+//! [`Footprint::clip`]): rays parallel to the face's plane never cross it,
 //! and a beam lying on that line must not bounce between the two boxes that
 //! share a plane through the eye.
 //!
@@ -26,47 +26,90 @@ use crate::accel::octree::Face;
 use crate::math::{Aabb, Vec3};
 use crate::scene::Camera;
 
-/// The screen half-plane of directions `d` with `w . d >= 0`.
-fn direction_half_plane(camera: &Camera, w: Vec3) -> HalfPlane {
-    HalfPlane {
-        c: w.dot(camera.forward),
-        nx: w.dot(camera.right),
-        ny: w.dot(camera.up),
+/// The footprint of a face of a box for rays from the eye crossing it in
+/// direction `sign` (+1 or -1) along the face's axis, as five half-planes
+/// made on demand (a clip that finds the beam outside one needs no more).
+/// Valid when the face's plane is not behind the eye in that direction
+/// (`sign * (plane - eye) >= 0`).
+pub struct Footprint {
+    axis: usize,
+    sign: f64,
+    /// `sign * (plane - eye[axis])`.
+    along: f64,
+    eye: [f64; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
+    forward: [f64; 3],
+    right: [f64; 3],
+    up: [f64; 3],
+}
+
+fn array(v: Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+impl Footprint {
+    pub fn new(camera: &Camera, bounds: &Aabb, face: Face, sign: f64) -> Footprint {
+        let axis = face.axis();
+        let plane = if face.positive() {
+            bounds.max[axis]
+        } else {
+            bounds.min[axis]
+        };
+        Footprint {
+            axis,
+            sign,
+            along: (plane - camera.eye[axis]) * sign,
+            eye: array(camera.eye),
+            lo: array(bounds.min),
+            hi: array(bounds.max),
+            forward: array(camera.forward),
+            right: array(camera.right),
+            up: array(camera.up),
+        }
     }
-}
 
-/// The footprint of `face` of `bounds` for rays from the eye crossing it in
-/// direction `sign` (+1 or -1) along the face's axis. Valid when the face's
-/// plane is not behind the eye in that direction (`sign * (plane - eye) >= 0`).
-pub fn face_footprint(camera: &Camera, bounds: &Aabb, face: Face, sign: f64) -> [HalfPlane; 5] {
-    let a = face.axis();
-    let e = camera.eye;
-    let plane = if face.positive() {
-        bounds.max[a]
-    } else {
-        bounds.min[a]
-    };
-    let along = plane - e[a];
-    let unit = |axis: usize| Vec3::ZERO.with_axis(axis, 1.0);
-    let (ua, b, c) = (unit(a), (a + 1) % 3, (a + 2) % 3);
-    let edge_planes = |axis: usize| {
-        let ub = unit(axis);
-        let low = (ub * along - ua * (bounds.min[axis] - e[axis])) * sign;
-        let high = (ua * (bounds.max[axis] - e[axis]) - ub * along) * sign;
-        [
-            direction_half_plane(camera, low),
-            direction_half_plane(camera, high),
-        ]
-    };
-    let [b0, b1] = edge_planes(b);
-    let [c0, c1] = edge_planes(c);
-    [direction_half_plane(camera, ua * sign), b0, b1, c0, c1]
-}
+    /// The screen half-plane of directions `d` with `w . d >= 0`, for
+    /// `w = alpha e_axis + beta e_b`.
+    #[inline]
+    fn direction_half_plane(&self, alpha: f64, b: usize, beta: f64) -> HalfPlane {
+        let a = self.axis;
+        HalfPlane {
+            c: alpha * self.forward[a] + beta * self.forward[b],
+            nx: alpha * self.right[a] + beta * self.right[b],
+            ny: alpha * self.up[a] + beta * self.up[b],
+        }
+    }
 
-/// The part of `polygon` whose rays cross the face: strictly in front along
-/// the face's axis, and inside the four edge half-planes.
-pub fn clip_to_footprint(polygon: &ConvexPolygon, planes: &[HalfPlane; 5]) -> ConvexPolygon {
-    polygon.clip_sequence(planes, true)
+    /// Half-plane `i`: 0 is `s d_a >= 0`; 1 to 4 bound the crossing point,
+    /// `lo_b <= e_b + (v - e_a) d_b / d_a <= hi_b`, multiplied by `s d_a`.
+    #[inline]
+    pub fn plane(&self, i: usize) -> HalfPlane {
+        let b = (self.axis + 1 + i / 3) % 3;
+        match i {
+            0 => self.direction_half_plane(self.sign, self.axis, 0.0),
+            1 | 3 => {
+                self.direction_half_plane(-(self.lo[b] - self.eye[b]) * self.sign, b, self.along)
+            }
+            _ => self.direction_half_plane((self.hi[b] - self.eye[b]) * self.sign, b, -self.along),
+        }
+    }
+
+    pub fn planes(&self) -> [HalfPlane; 5] {
+        [0, 1, 2, 3, 4].map(|i| self.plane(i))
+    }
+
+    /// The part of `polygon` whose rays cross the face: strictly in front
+    /// along the face's axis, and inside the four edge half-planes.
+    pub fn clip(&self, polygon: &ConvexPolygon) -> ConvexPolygon {
+        polygon.clip_sequence((0..5).map(|i| self.plane(i)), true)
+    }
+
+    /// The part of `polygon` inside the face's four edge half-planes only,
+    /// for a polygon already known to cross the face's plane.
+    pub fn clip_to_rectangle(&self, polygon: &ConvexPolygon) -> ConvexPolygon {
+        polygon.clip_sequence((1..5).map(|i| self.plane(i)), false)
+    }
 }
 
 /// Whether rays from the eye can leave `bounds` through `face`: the eye is on
@@ -142,8 +185,9 @@ mod tests {
                 if sign * (plane - cam.eye[a]) < 0.0 {
                     continue; // the face is behind the eye for this direction
                 }
-                let planes = face_footprint(cam, bounds, face, sign);
-                let fp = clip_to_footprint(&screen, &planes);
+                let footprint = Footprint::new(cam, bounds, face, sign);
+                let planes = footprint.planes();
+                let fp = footprint.clip(&screen);
                 for i in 0..41 {
                     for j in 0..41 {
                         let p = (
@@ -181,7 +225,7 @@ mod tests {
         let b = Aabb::new(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0));
         let cam = camera(Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0));
         check(&cam, &b);
-        let planes = face_footprint(&cam, &b, Face::new(0, true), 1.0);
+        let planes = Footprint::new(&cam, &b, Face::new(0, true), 1.0).planes();
         // Right half of the screen (d.x > 0) crosses, left half does not.
         assert!(planes.iter().all(|h| h.value((0.5, 0.2)) >= 0.0));
         assert!(!planes.iter().all(|h| h.value((-0.5, 0.2)) >= 0.0));

@@ -43,10 +43,10 @@ use crate::geometry::Primitive;
 use crate::math::{Aabb, Ray, Vec3};
 use crate::render::sampling::{SampleGrid, Tile};
 use crate::scene::Camera;
-use crate::stats::TraceStats;
+use crate::stats::{RayCounters, TraceStats};
 use crate::visibility::PrimaryVisibility;
 use convex::{ConvexPolygon, Point};
-use footprint::{can_exit_through, clip_to_footprint, exit_sign, face_footprint};
+use footprint::{can_exit_through, exit_sign, Footprint};
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -96,13 +96,62 @@ struct Beam {
     samples: Samples,
 }
 
+/// Ray-by-ray tracing of the rays a beam hands over, from where the beam
+/// leaves them.
+pub trait Continuation: Sync {
+    /// The earlier of `best` and the ray's hits in the leaves from `leaf`
+    /// on, `leaf` included, by ray-by-ray traversal.
+    fn trace_from(
+        &self,
+        leaf: NodeId,
+        ray: &Ray,
+        best: Option<Hit>,
+        counters: &mut RayCounters,
+    ) -> Option<Hit>;
+    /// The same from the leaf after `leaf` along the ray.
+    fn trace_after(
+        &self,
+        leaf: NodeId,
+        ray: &Ray,
+        best: Option<Hit>,
+        counters: &mut RayCounters,
+    ) -> Option<Hit>;
+}
+
+/// A continuation that traces the whole ray again with any exact
+/// accelerator, ignoring where the beam left it (for tests and as a
+/// reference).
+pub struct Restart<'a>(pub &'a dyn Accelerator);
+
+impl Continuation for Restart<'_> {
+    fn trace_from(
+        &self,
+        _leaf: NodeId,
+        ray: &Ray,
+        best: Option<Hit>,
+        counters: &mut RayCounters,
+    ) -> Option<Hit> {
+        Hit::earliest(best, self.0.intersect(ray, counters))
+    }
+
+    fn trace_after(
+        &self,
+        leaf: NodeId,
+        ray: &Ray,
+        best: Option<Hit>,
+        counters: &mut RayCounters,
+    ) -> Option<Hit> {
+        self.trace_from(leaf, ray, best, counters)
+    }
+}
+
 /// Primary visibility by beams through an octree.
 pub struct BeamTracer<'a> {
     objects: &'a [Primitive],
     tree: &'a Octree,
     links: Option<NeighbourLinks>,
     /// Finishes the rays handed over below the threshold.
-    individual: &'a dyn Accelerator,
+    individual: &'a dyn Continuation,
     options: BeamOptions,
     /// Every object's screen rectangle for the camera it was made for.
     rectangles: OnceLock<(Camera, Vec<ScreenRectangle>)>,
@@ -123,7 +172,6 @@ struct TileTrace<'g> {
     best: Vec<Option<Hit>>,
     last_leaf: Vec<NodeId>,
     stack: Vec<Beam>,
-    leaves: Vec<NodeId>,
     stats: &'g mut TraceStats,
 }
 
@@ -171,7 +219,7 @@ impl<'a> BeamTracer<'a> {
     pub fn new(
         objects: &'a [Primitive],
         tree: &'a Octree,
-        individual: &'a dyn Accelerator,
+        individual: &'a dyn Continuation,
         options: BeamOptions,
     ) -> BeamTracer<'a> {
         let links =
@@ -241,7 +289,8 @@ impl<'a> BeamTracer<'a> {
                 .filter(|&s| polygon.contains_widened(t.points[s as usize], eps))
                 .collect(),
         };
-        if list.is_empty() {
+        if list.len() < self.options.threshold {
+            self.hand_off(t, &list, leaf, false);
             return;
         }
         let (lo, hi) = bounding_box(list.iter().map(|&s| t.points[s as usize]));
@@ -257,8 +306,9 @@ impl<'a> BeamTracer<'a> {
     }
 
     /// Sends `polygon` into `node` through its face `face` (crossed in
-    /// direction `sign`): to the node itself if it is a leaf, else split by
-    /// the faces of its leaves on that face.
+    /// direction `sign`): to the node itself if it is a leaf, else, level by
+    /// level, into the children on that face whose face rectangle the beam
+    /// meets (a split when it meets several).
     fn enter(
         &self,
         t: &mut TileTrace,
@@ -268,23 +318,23 @@ impl<'a> BeamTracer<'a> {
         polygon: ConvexPolygon,
         samples: &Samples,
     ) {
-        if self.tree.node(node).is_leaf() {
+        let n = self.tree.node(node);
+        if n.is_leaf() {
             self.push(t, node, polygon, samples);
             return;
         }
-        let mut leaves = std::mem::take(&mut t.leaves);
-        leaves.clear();
-        self.tree.leaves_on_face(node, face, &mut leaves);
+        let axis_bit = 1usize << face.axis();
         let mut pieces = 0;
-        for &leaf in &leaves {
-            let bounds = self.tree.node(leaf).bounds;
-            let piece = polygon.clip_all(&face_footprint(&t.grid.camera, &bounds, face, sign)[1..]);
+        for octant in (0..8).filter(|&o| (o & axis_bit != 0) == face.positive()) {
+            let child = n.child(octant);
+            let bounds = self.tree.node(child).bounds;
+            let piece =
+                Footprint::new(&t.grid.camera, &bounds, face, sign).clip_to_rectangle(&polygon);
             if !piece.is_empty() {
                 pieces += 1;
-                self.push(t, leaf, piece, samples);
+                self.enter(t, child, face, sign, piece, samples);
             }
         }
-        t.leaves = leaves;
         t.stats.beam.splits += (pieces as u64).saturating_sub(1);
     }
 
@@ -311,10 +361,7 @@ impl<'a> BeamTracer<'a> {
                 continue;
             }
             let sign = -exit_sign(face);
-            let piece = clip_to_footprint(
-                &screen,
-                &face_footprint(&t.grid.camera, &root.bounds, face, sign),
-            );
+            let piece = Footprint::new(&t.grid.camera, &root.bounds, face, sign).clip(&screen);
             if !piece.is_empty() {
                 self.enter(t, 0, face, sign, piece, &Samples::All);
             }
@@ -387,15 +434,23 @@ impl<'a> BeamTracer<'a> {
         found
     }
 
-    /// Finishes these samples one by one.
-    fn hand_off(&self, t: &mut TileTrace, samples: &[u32]) {
+    /// Finishes these samples one by one, from `leaf` (or from the leaf
+    /// after it, when the samples were already tested against it).
+    fn hand_off(&self, t: &mut TileTrace, samples: &[u32], leaf: NodeId, tested: bool) {
+        if samples.is_empty() {
+            return;
+        }
         let timer = t.timer(&self.options);
         t.stats.beam.rays_handed_off += samples.len() as u64;
         for &slot in samples {
             let s = slot as usize;
             let ray = t.ray(s);
-            let hit = self.individual.intersect(&ray, &mut t.stats.primary);
-            t.best[s] = Hit::earliest(t.best[s], hit);
+            let counters = &mut t.stats.primary;
+            t.best[s] = if tested {
+                self.individual.trace_after(leaf, &ray, t.best[s], counters)
+            } else {
+                self.individual.trace_from(leaf, &ray, t.best[s], counters)
+            };
         }
         stop_timer(timer, &mut t.stats.beam.handoff_nanos);
     }
@@ -489,7 +544,6 @@ impl PrimaryVisibility for BeamTracer<'_> {
             best: vec![None; n],
             last_leaf: vec![NO_NODE; n],
             stack: Vec::new(),
-            leaves: Vec::new(),
             stats,
         };
         self.start(&mut t);
@@ -502,7 +556,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
             let samples = if node.object_count > 0 {
                 let unfinished = self.test_samples(&mut t, beam);
                 if unfinished.len() < self.options.threshold.max(1) {
-                    self.hand_off(&mut t, &unfinished);
+                    self.hand_off(&mut t, &unfinished, leaf, true);
                     continue;
                 }
                 Samples::List(unfinished)
@@ -515,10 +569,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
                     continue;
                 }
                 let sign = exit_sign(face);
-                let piece = clip_to_footprint(
-                    &polygon,
-                    &face_footprint(&grid.camera, &node.bounds, face, sign),
-                );
+                let piece = Footprint::new(&grid.camera, &node.bounds, face, sign).clip(&polygon);
                 if piece.is_empty() {
                     continue;
                 }
