@@ -15,9 +15,9 @@ use crate::visibility::PrimaryVisibility;
 pub fn pixel_hits(grid: &SampleGrid, primary: &dyn PrimaryVisibility) -> Vec<Option<Hit>> {
     let (w, h) = (grid.lattice_width(), grid.lattice_height());
     let mut all = vec![None; w as usize * h as usize];
-    let (tiles, _) = trace_primary(grid, primary, 16, &|| {});
-    for (tile, hits) in tiles {
-        for ((a, b), hit) in tile.cells().zip(hits) {
+    let (tiles, _) = trace_primary(grid, primary, 16, false, &|| {});
+    for t in tiles {
+        for ((a, b), hit) in t.tile.cells().zip(t.hits) {
             all[(b * w + a) as usize] = hit;
         }
     }

@@ -105,6 +105,10 @@ struct RenderArgs {
     /// Print counters and phase times as JSON on stdout.
     #[arg(long)]
     stats: bool,
+    /// Instead of shading, picture the beams that carried each sample or a
+    /// heat map of each sample's intersection tests plus traversal steps.
+    #[arg(long, value_enum)]
+    show: Option<octobeam::render::show::Show>,
     #[command(flatten)]
     scene_args: SceneArgs,
 }
@@ -254,6 +258,7 @@ fn run_render(args: RenderArgs) -> CliResult {
         jitter_seed: args.jitter.then_some(args.seed),
         max_depth: args.max_depth,
         tile_pixels: args.tile,
+        show: args.show,
     };
     let grid = settings.sample_grid(&scene)?;
     let pool = thread_pool(args.threads)?;

@@ -10,16 +10,30 @@ use crate::accel::{Accelerator, Hit};
 use crate::render::sampling::{SampleGrid, Tile};
 use crate::stats::TraceStats;
 
+/// What finding one sample's first hit cost, for `--show` pictures.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SampleTrace {
+    /// Intersection tests plus traversal steps spent on this sample (for
+    /// beams: its own tests and individual steps, plus one step per occupied
+    /// leaf whose beam enumerated it; empty-leaf steps are shared by the
+    /// whole beam and not charged to any sample).
+    pub cost: u32,
+    /// Identifier of the last beam that carried the sample (0 for ray-by-ray).
+    pub beam: u32,
+}
+
 pub trait PrimaryVisibility: Sync {
     /// Writes the first hit of every sample of `tile` into `hits` (in the
-    /// tile's sample order, `hits.len() == tile.len()`), counting traversal work into `stats` (the
-    /// caller counts the rays and the hits).
+    /// tile's sample order, `hits.len() == tile.len()`), counting traversal
+    /// work into `stats` (the caller counts the rays and the hits). When
+    /// `traces` is given (same length), also records what each sample cost.
     fn first_hits(
         &self,
         grid: &SampleGrid,
         tile: &Tile,
         hits: &mut [Option<Hit>],
         stats: &mut TraceStats,
+        traces: Option<&mut [SampleTrace]>,
     );
 }
 
@@ -35,9 +49,15 @@ impl PrimaryVisibility for RayByRay<'_> {
         tile: &Tile,
         hits: &mut [Option<Hit>],
         stats: &mut TraceStats,
+        mut traces: Option<&mut [SampleTrace]>,
     ) {
-        for ((a, b), slot) in tile.cells().zip(hits.iter_mut()) {
+        for (i, ((a, b), slot)) in tile.cells().zip(hits.iter_mut()).enumerate() {
+            let before = stats.primary.intersection_tests + stats.primary.traversal_steps;
             *slot = self.accel.intersect(&grid.ray(a, b), &mut stats.primary);
+            if let Some(traces) = traces.as_deref_mut() {
+                let after = stats.primary.intersection_tests + stats.primary.traversal_steps;
+                traces[i].cost = (after - before).min(u32::MAX as u64) as u32;
+            }
         }
     }
 }

@@ -67,6 +67,7 @@ fn check(scene: &Scene, what: &str, width: u32, height: u32, spp: u32, jitter: O
                 jitter_seed: jitter,
                 max_depth: 5,
                 tile_pixels: tile,
+                show: None,
             };
             let got = fingerprint(&render_in_pool(scene, &settings, threads));
             assert_eq!(got.bits.len(), (width * height) as usize);
@@ -138,6 +139,7 @@ fn seeds_matter() {
         jitter_seed: seed,
         max_depth: 5,
         tile_pixels: 16,
+        show: None,
     };
     let regular = fingerprint(&render_in_pool(&scene, &settings(None), 2));
     let a = fingerprint(&render_in_pool(&scene, &settings(Some(1)), 2));

@@ -44,7 +44,7 @@ use crate::math::{Aabb, Ray, Vec3};
 use crate::render::sampling::{SampleGrid, Tile};
 use crate::scene::Camera;
 use crate::stats::{RayCounters, TraceStats};
-use crate::visibility::PrimaryVisibility;
+use crate::visibility::{PrimaryVisibility, SampleTrace};
 use convex::{ConvexPolygon, Point};
 use footprint::{can_exit_through, exit_sign, Footprint};
 use std::sync::OnceLock;
@@ -94,6 +94,8 @@ struct Beam {
     leaf: NodeId,
     polygon: ConvexPolygon,
     samples: Samples,
+    /// Identifier for `--show beams`.
+    id: u32,
 }
 
 /// Ray-by-ray tracing of the rays a beam hands over, from where the beam
@@ -173,9 +175,34 @@ struct TileTrace<'g> {
     last_leaf: Vec<NodeId>,
     stack: Vec<Beam>,
     stats: &'g mut TraceStats,
+    /// Per-sample costs and beams, when asked for.
+    traces: Option<&'g mut [SampleTrace]>,
+    /// Identifier of the next beam created.
+    next_id: u32,
 }
 
 impl TileTrace<'_> {
+    fn new_beam(&mut self, leaf: NodeId, polygon: ConvexPolygon, samples: Samples) {
+        self.stats.beam.beams_created += 1;
+        self.next_id = self.next_id.wrapping_add(1);
+        self.stack.push(Beam {
+            leaf,
+            polygon,
+            samples,
+            id: self.next_id,
+        });
+    }
+
+    /// Charges `cost` to sample `s` and marks it as carried by beam `id`.
+    fn trace(&mut self, s: usize, cost: u64, id: u32) {
+        if let Some(traces) = self.traces.as_deref_mut() {
+            traces[s].cost = traces[s]
+                .cost
+                .saturating_add(cost.min(u32::MAX as u64) as u32);
+            traces[s].beam = id;
+        }
+    }
+
     fn ray(&mut self, s: usize) -> Ray {
         *self.rays[s].get_or_insert_with(|| {
             self.grid
@@ -267,12 +294,7 @@ impl<'a> BeamTracer<'a> {
         let eps = t.eps;
         let list: Vec<u32> = match samples {
             Samples::All if polygon.area() >= self.options.list_below_cells * t.cell_area => {
-                t.stats.beam.beams_created += 1;
-                t.stack.push(Beam {
-                    leaf,
-                    polygon,
-                    samples: Samples::All,
-                });
+                t.new_beam(leaf, polygon, Samples::All);
                 return;
             }
             Samples::All => {
@@ -289,20 +311,15 @@ impl<'a> BeamTracer<'a> {
                 .filter(|&s| polygon.contains_widened(t.points[s as usize], eps))
                 .collect(),
         };
-        if list.len() < self.options.threshold {
-            self.hand_off(t, &list, leaf, false);
+        if list.is_empty() || list.len() < self.options.threshold {
+            self.hand_off(t, &list, leaf, false, t.next_id);
             return;
         }
         let (lo, hi) = bounding_box(list.iter().map(|&s| t.points[s as usize]));
         let polygon = polygon.clip_all(
             ConvexPolygon::rectangle(lo.0 - eps, lo.1 - eps, hi.0 + eps, hi.1 + eps).edges(),
         );
-        t.stats.beam.beams_created += 1;
-        t.stack.push(Beam {
-            leaf,
-            polygon,
-            samples: Samples::List(list),
-        });
+        t.new_beam(leaf, polygon, Samples::List(list));
     }
 
     /// Sends `polygon` into `node` through its face `face` (crossed in
@@ -389,6 +406,7 @@ impl<'a> BeamTracer<'a> {
         let mut fresh = Vec::with_capacity(found.len());
         for &slot in &found {
             let s = slot as usize;
+            t.trace(s, 1, beam.id);
             if t.last_leaf[s] == beam.leaf {
                 t.stats.beam.samples_tested_again += 1;
             } else {
@@ -410,6 +428,7 @@ impl<'a> BeamTracer<'a> {
                     continue;
                 }
                 t.stats.primary.intersection_tests += 1;
+                t.trace(s, 1, beam.id);
                 let ray = t.ray(s);
                 if let Some(hit_t) = object.intersect(&ray) {
                     t.best[s] = Hit::earliest(
@@ -434,9 +453,28 @@ impl<'a> BeamTracer<'a> {
         found
     }
 
+    /// Marks the samples of a beam piece that leaves the scene as carried by
+    /// beam `id` (for `--show beams`).
+    fn mark_leaving(&self, t: &mut TileTrace, piece: &ConvexPolygon, samples: &Samples, id: u32) {
+        let mut inside = Vec::new();
+        match samples {
+            Samples::All => scan::for_each_sample(t.grid, t.tile, piece, t.eps, |a, b, _| {
+                inside.push(t.tile.slot(a, b))
+            }),
+            Samples::List(list) => inside.extend(
+                list.iter()
+                    .map(|&s| s as usize)
+                    .filter(|&s| piece.contains_widened(t.points[s], t.eps)),
+            ),
+        }
+        for s in inside {
+            t.trace(s, 0, id);
+        }
+    }
+
     /// Finishes these samples one by one, from `leaf` (or from the leaf
     /// after it, when the samples were already tested against it).
-    fn hand_off(&self, t: &mut TileTrace, samples: &[u32], leaf: NodeId, tested: bool) {
+    fn hand_off(&self, t: &mut TileTrace, samples: &[u32], leaf: NodeId, tested: bool, id: u32) {
         if samples.is_empty() {
             return;
         }
@@ -446,11 +484,14 @@ impl<'a> BeamTracer<'a> {
             let s = slot as usize;
             let ray = t.ray(s);
             let counters = &mut t.stats.primary;
+            let before = counters.intersection_tests + counters.traversal_steps;
             t.best[s] = if tested {
                 self.individual.trace_after(leaf, &ray, t.best[s], counters)
             } else {
                 self.individual.trace_from(leaf, &ray, t.best[s], counters)
             };
+            let cost = counters.intersection_tests + counters.traversal_steps - before;
+            t.trace(s, cost, id);
         }
         stop_timer(timer, &mut t.stats.beam.handoff_nanos);
     }
@@ -488,33 +529,21 @@ fn same_camera(a: &Camera, b: &Camera) -> bool {
 /// screen when the box reaches the eye plane); membership tests grow it by
 /// the beam tolerance.
 fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
+    let everything = ScreenRectangle {
+        min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        max: (f64::INFINITY, f64::INFINITY),
+    };
+    let pick = |bit: bool, lo: f64, hi: f64| if bit { hi } else { lo };
     let mut corners = [(0.0, 0.0); 8];
-    for corner in 0..8 {
+    for (i, corner) in corners.iter_mut().enumerate() {
         let c = Vec3::new(
-            if corner & 1 == 0 {
-                bounds.min.x
-            } else {
-                bounds.max.x
-            },
-            if corner & 2 == 0 {
-                bounds.min.y
-            } else {
-                bounds.max.y
-            },
-            if corner & 4 == 0 {
-                bounds.min.z
-            } else {
-                bounds.max.z
-            },
+            pick(i & 1 != 0, bounds.min.x, bounds.max.x),
+            pick(i & 2 != 0, bounds.min.y, bounds.max.y),
+            pick(i & 4 != 0, bounds.min.z, bounds.max.z),
         );
         match camera.project_direction(c - camera.eye) {
-            Some(p) => corners[corner] = p,
-            None => {
-                return ScreenRectangle {
-                    min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
-                    max: (f64::INFINITY, f64::INFINITY),
-                }
-            }
+            Some(p) => *corner = p,
+            None => return everything,
         }
     }
     let (min, max) = bounding_box(corners.into_iter());
@@ -528,6 +557,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
         tile: &Tile,
         hits: &mut [Option<Hit>],
         stats: &mut TraceStats,
+        traces: Option<&mut [SampleTrace]>,
     ) {
         let n = tile.len();
         let (x0, y0) = grid
@@ -545,6 +575,8 @@ impl PrimaryVisibility for BeamTracer<'_> {
             last_leaf: vec![NO_NODE; n],
             stack: Vec::new(),
             stats,
+            traces,
+            next_id: tile.a0.wrapping_mul(7919) ^ tile.b0.wrapping_mul(104_729),
         };
         self.start(&mut t);
         while let Some(beam) = t.stack.pop() {
@@ -552,11 +584,11 @@ impl PrimaryVisibility for BeamTracer<'_> {
             t.stats.primary.leaves_visited += 1;
             t.stats.primary.traversal_steps += 1;
             let node = *self.tree.node(beam.leaf);
-            let (leaf, polygon) = (beam.leaf, beam.polygon);
+            let (leaf, polygon, id) = (beam.leaf, beam.polygon, beam.id);
             let samples = if node.object_count > 0 {
                 let unfinished = self.test_samples(&mut t, beam);
                 if unfinished.len() < self.options.threshold.max(1) {
-                    self.hand_off(&mut t, &unfinished, leaf, true);
+                    self.hand_off(&mut t, &unfinished, leaf, true, id);
                     continue;
                 }
                 Samples::List(unfinished)
@@ -573,8 +605,10 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 if piece.is_empty() {
                     continue;
                 }
-                if let Some(next) = self.neighbour(leaf, face, t.stats) {
-                    self.enter(&mut t, next, face.opposite(), sign, piece, &samples);
+                match self.neighbour(leaf, face, t.stats) {
+                    Some(next) => self.enter(&mut t, next, face.opposite(), sign, piece, &samples),
+                    None if t.traces.is_some() => self.mark_leaving(&mut t, &piece, &samples, id),
+                    None => {}
                 }
             }
         }

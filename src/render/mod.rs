@@ -7,13 +7,14 @@
 
 pub mod image;
 pub mod sampling;
+pub mod show;
 pub mod whitted;
 
 use crate::accel::{Accelerator, Hit};
 use crate::math::Vec3;
 use crate::scene::{Camera, CameraError, Scene};
 use crate::stats::TraceStats;
-use crate::visibility::PrimaryVisibility;
+use crate::visibility::{PrimaryVisibility, SampleTrace};
 use image::Image;
 use rayon::prelude::*;
 use sampling::{SampleGrid, Tile};
@@ -33,6 +34,8 @@ pub struct RenderSettings {
     pub max_depth: u32,
     /// Side of a screen tile in pixels.
     pub tile_pixels: u32,
+    /// Picture primary visibility's work instead of shading.
+    pub show: Option<show::Show>,
 }
 
 impl RenderSettings {
@@ -45,6 +48,7 @@ impl RenderSettings {
             jitter_seed: None,
             max_depth: 5,
             tile_pixels: 16,
+            show: None,
         }
     }
 
@@ -63,41 +67,52 @@ pub struct RenderOutput {
     pub shading_seconds: f64,
 }
 
-/// A tile with the first hit of each of its samples, in the tile's sample order.
-pub type TileHits = (Tile, Vec<Option<Hit>>);
+/// A tile with the first hit of each of its samples, in the tile's sample
+/// order, and (when asked for) what each sample cost.
+pub struct TileHits {
+    pub tile: Tile,
+    pub hits: Vec<Option<Hit>>,
+    pub traces: Vec<SampleTrace>,
+}
 
-/// The first hits of every tile of `grid`, in tile order, with their counters.
+/// The first hits of every tile of `grid`, in tile order, with their
+/// counters; with `with_traces`, each sample's cost and beam as well.
 pub fn trace_primary(
     grid: &SampleGrid,
     primary: &dyn PrimaryVisibility,
     tile_pixels: u32,
+    with_traces: bool,
     progress: &(dyn Fn() + Sync),
 ) -> (Vec<TileHits>, TraceStats) {
-    let traced: Vec<(Tile, Vec<Option<Hit>>, TraceStats)> = grid
+    let traced: Vec<(TileHits, TraceStats)> = grid
         .tiles(tile_pixels)
         .into_par_iter()
         .map(|tile| {
             let mut stats = TraceStats::default();
             let mut hits = vec![None; tile.len()];
-            primary.first_hits(grid, &tile, &mut hits, &mut stats);
+            let mut traces = vec![SampleTrace::default(); if with_traces { tile.len() } else { 0 }];
+            let wanted = with_traces.then_some(traces.as_mut_slice());
+            primary.first_hits(grid, &tile, &mut hits, &mut stats, wanted);
             stats.primary.rays += tile.len() as u64;
             stats.primary_hits += hits.iter().filter(|h| h.is_some()).count() as u64;
             progress();
-            (tile, hits, stats)
+            (TileHits { tile, hits, traces }, stats)
         })
         .collect();
     let mut total = TraceStats::default();
     let tiles = traced
         .into_iter()
-        .map(|(tile, hits, stats)| {
+        .map(|(tile, stats)| {
             total += stats;
-            (tile, hits)
+            tile
         })
         .collect();
     (tiles, total)
 }
 
-/// Renders `scene` with `accel` for secondary rays and `primary` for first hits.
+/// Renders `scene` with `accel` for secondary rays and `primary` for first
+/// hits; with `settings.show`, pictures what primary visibility did instead
+/// of shading.
 pub fn render(
     scene: &Scene,
     accel: &dyn Accelerator,
@@ -107,43 +122,81 @@ pub fn render(
 ) -> Result<RenderOutput, CameraError> {
     let grid = settings.sample_grid(scene)?;
     let start = Instant::now();
-    let (tiles, mut stats) = trace_primary(&grid, primary, settings.tile_pixels, progress);
+    let (tiles, mut stats) = trace_primary(
+        &grid,
+        primary,
+        settings.tile_pixels,
+        settings.show.is_some(),
+        progress,
+    );
     let primary_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let shader = Whitted::new(scene, accel, settings.max_depth);
     let k = grid.k;
-    let shaded: Vec<(Tile, Vec<Vec3>, TraceStats)> = tiles
-        .into_par_iter()
-        .map(|(tile, hits)| {
-            let mut tile_stats = TraceStats::default();
-            let mut pixels = vec![Vec3::ZERO; (tile.width() / k * (tile.height() / k)) as usize];
-            for ((a, b), hit) in tile.cells().zip(hits) {
-                let colour = shader.shade_primary(&grid.ray(a, b), hit, &mut tile_stats);
-                let pixel = ((b - tile.b0) / k) * (tile.width() / k) + (a - tile.a0) / k;
-                pixels[pixel as usize] += colour;
-            }
-            progress();
-            (tile, pixels, tile_stats)
-        })
-        .collect();
-    let mut image = Image::new(settings.width, settings.height);
-    let weight = 1.0 / (k * k) as f64;
-    for (tile, pixels, tile_stats) in shaded {
-        stats += tile_stats;
-        let tile_w = tile.width() / k;
-        for (n, colour) in pixels.into_iter().enumerate() {
-            let (i, j) = (
-                tile.a0 / k + n as u32 % tile_w,
-                tile.b0 / k + n as u32 / tile_w,
-            );
-            image.pixels[(j * settings.width + i) as usize] = colour * weight;
+    let image = match settings.show {
+        Some(show) => {
+            let picture = show::Picture::new(show, &tiles);
+            let colours = tiles
+                .iter()
+                .map(|t| {
+                    (
+                        t.tile,
+                        t.traces
+                            .iter()
+                            .zip(&t.hits)
+                            .map(|(tr, h)| picture.colour(tr, h.is_some()))
+                            .collect(),
+                    )
+                })
+                .collect();
+            let mut image = box_filter(settings.width, settings.height, k, colours);
+            picture.draw_legend(&mut image);
+            image
         }
-    }
+        None => {
+            let shader = Whitted::new(scene, accel, settings.max_depth);
+            let shaded: Vec<(Tile, Vec<Vec3>, TraceStats)> = tiles
+                .into_par_iter()
+                .map(|t| {
+                    let mut tile_stats = TraceStats::default();
+                    let colours = t
+                        .tile
+                        .cells()
+                        .zip(t.hits)
+                        .map(|((a, b), hit)| {
+                            shader.shade_primary(&grid.ray(a, b), hit, &mut tile_stats)
+                        })
+                        .collect();
+                    progress();
+                    (t.tile, colours, tile_stats)
+                })
+                .collect();
+            let colours = shaded
+                .into_iter()
+                .map(|(tile, colours, tile_stats)| {
+                    stats += tile_stats;
+                    (tile, colours)
+                })
+                .collect();
+            box_filter(settings.width, settings.height, k, colours)
+        }
+    };
     Ok(RenderOutput {
         image,
         stats,
         primary_seconds,
         shading_seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The box filter: each pixel is the mean of its `k * k` samples.
+fn box_filter(width: u32, height: u32, k: u32, tiles: Vec<(Tile, Vec<Vec3>)>) -> Image {
+    let mut image = Image::new(width, height);
+    let weight = 1.0 / (k * k) as f64;
+    for (tile, colours) in tiles {
+        for ((a, b), colour) in tile.cells().zip(colours) {
+            image.pixels[((b / k) * width + a / k) as usize] += colour * weight;
+        }
+    }
+    image
 }
