@@ -2,7 +2,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use octobeam::accel::{self, AccelKind, BuildOptions};
+use octobeam::accel::{self, AccelKind, BuildOptions, InsertionOrder};
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::{Camera, ParseOptions, Scene};
 use octobeam::visibility::RayByRay;
@@ -65,11 +65,41 @@ struct AccelArgs {
 
 /// Options of the accelerators' builders.
 #[derive(Args)]
-struct BuildArgs {}
+struct BuildArgs {
+    /// Order in which bvh-gs inserts the objects (default: shuffled).
+    #[arg(long, value_enum)]
+    insertion_order: Option<OrderArg>,
+    /// Seed of the shuffled insertion order of bvh-gs.
+    #[arg(long, default_value_t = 1)]
+    shuffle_seed: u64,
+    /// Bins per axis of the bvh-sah build.
+    #[arg(long, default_value_t = BuildOptions::default().sah_bins, value_parser = clap::value_parser!(u32).range(2..=32))]
+    sah_bins: u32,
+}
+
+/// `--insertion-order` values.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum OrderArg {
+    /// The scene file's order.
+    File,
+    /// A seeded random permutation (Goldsmith & Salmon's recommendation).
+    Shuffled,
+}
 
 impl BuildArgs {
     fn options(&self) -> BuildOptions {
-        BuildOptions::default()
+        let defaults = BuildOptions::default();
+        let insertion_order = match self.insertion_order {
+            None => defaults.insertion_order,
+            Some(OrderArg::File) => InsertionOrder::File,
+            Some(OrderArg::Shuffled) => InsertionOrder::Shuffled {
+                seed: self.shuffle_seed,
+            },
+        };
+        BuildOptions {
+            insertion_order,
+            sah_bins: self.sah_bins,
+        }
     }
 }
 

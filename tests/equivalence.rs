@@ -6,20 +6,57 @@
 //! One generic driver ([`assert_matches_brute`]) serves every method: each
 //! configuration in [`configs`] is checked by the same code.
 
-use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Hit};
+use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Hit, InsertionOrder};
 use octobeam::math::{Ray, Vec3};
 use octobeam::render::sampling::SampleGrid;
 use octobeam::scene::{nff, Camera, ParseOptions, Scene};
 use octobeam::stats::RayCounters;
 use proptest::prelude::*;
 
-/// Every accelerator configuration under test, brute force excluded.
+/// Every accelerator configuration under test, brute force excluded: each
+/// method with default options, then the variants of its builder.
 fn configs() -> Vec<(String, AccelKind, BuildOptions)> {
-    AccelKind::all()
+    let mut configs: Vec<_> = AccelKind::all()
         .iter()
         .filter(|&&k| k != AccelKind::Brute)
         .map(|&k| (k.name().to_string(), k, BuildOptions::default()))
-        .collect()
+        .collect();
+    let variant = |name: &str, kind, options| (name.to_string(), kind, options);
+    configs.extend([
+        variant(
+            "bvh-gs, file order",
+            AccelKind::BvhGs,
+            BuildOptions {
+                insertion_order: InsertionOrder::File,
+                ..BuildOptions::default()
+            },
+        ),
+        variant(
+            "bvh-gs, shuffled with seed 7",
+            AccelKind::BvhGs,
+            BuildOptions {
+                insertion_order: InsertionOrder::Shuffled { seed: 7 },
+                ..BuildOptions::default()
+            },
+        ),
+        variant(
+            "bvh-sah, 12 bins",
+            AccelKind::BvhSah,
+            BuildOptions {
+                sah_bins: 12,
+                ..BuildOptions::default()
+            },
+        ),
+        variant(
+            "bvh-sah, 32 bins",
+            AccelKind::BvhSah,
+            BuildOptions {
+                sah_bins: 32,
+                ..BuildOptions::default()
+            },
+        ),
+    ]);
+    configs
 }
 
 /// The generic driver: for every configuration, every ray's closest hit and

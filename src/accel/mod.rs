@@ -8,8 +8,10 @@
 //! force finds some hit in `(t_min, t_max)`.
 
 mod brute;
+mod bvh;
 
 pub use brute::BruteForce;
+pub use bvh::{BvhReport, GoldsmithSalmonBvh, InsertionOrder, SahBvh};
 
 use crate::math::Ray;
 use crate::scene::Scene;
@@ -57,18 +59,26 @@ pub trait Accelerator: Send + Sync {
 pub enum AccelKind {
     /// Every ray against every object (Whitted 1980); the reference.
     Brute,
+    /// Bounding-box hierarchy built incrementally (Goldsmith & Salmon 1987),
+    /// traversed nearest box first (Kay & Kajiya 1986): the paper's B.Box.
+    BvhGs,
+    /// Binary bounding-box hierarchy by the binned surface area heuristic
+    /// (Wald 2007), traversed front to back.
+    BvhSah,
 }
 
 impl AccelKind {
     pub fn name(&self) -> &'static str {
         match self {
             AccelKind::Brute => "brute",
+            AccelKind::BvhGs => "bvh-gs",
+            AccelKind::BvhSah => "bvh-sah",
         }
     }
 
     /// Every method, in the order reports list them.
     pub fn all() -> &'static [AccelKind] {
-        &[AccelKind::Brute]
+        &[AccelKind::Brute, AccelKind::BvhGs, AccelKind::BvhSah]
     }
 }
 
@@ -96,16 +106,35 @@ impl std::str::FromStr for AccelKind {
 }
 
 /// Options of the structures' builders.
-#[derive(Clone, Debug, Default)]
-pub struct BuildOptions {}
+#[derive(Clone, Debug)]
+pub struct BuildOptions {
+    /// Order in which `bvh-gs` inserts the objects.
+    pub insertion_order: InsertionOrder,
+    /// Bins per axis of the `bvh-sah` build (clamped to 2..=32).
+    pub sah_bins: u32,
+}
+
+impl Default for BuildOptions {
+    fn default() -> BuildOptions {
+        BuildOptions {
+            insertion_order: InsertionOrder::Shuffled { seed: 1 },
+            sah_bins: 16,
+        }
+    }
+}
 
 /// Builds the accelerator `kind` over `scene`'s objects.
 pub fn build<'s>(
     kind: AccelKind,
     scene: &'s Scene,
-    _options: &BuildOptions,
+    options: &BuildOptions,
 ) -> Box<dyn Accelerator + 's> {
     match kind {
         AccelKind::Brute => Box::new(BruteForce::new(&scene.objects)),
+        AccelKind::BvhGs => Box::new(GoldsmithSalmonBvh::new(
+            &scene.objects,
+            options.insertion_order,
+        )),
+        AccelKind::BvhSah => Box::new(SahBvh::new(&scene.objects, options.sah_bins)),
     }
 }

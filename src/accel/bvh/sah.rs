@@ -1,0 +1,491 @@
+//! A binary hierarchy built top-down by the binned surface area heuristic of
+//! Wald, "On fast construction of SAH-based bounding volume hierarchies",
+//! IEEE Symposium on Interactive Ray Tracing 2007, with the cost model of
+//! MacDonald & Booth (1990).
+//!
+//! Build: a node's objects are binned by the centres of their reference
+//! boxes into equal intervals of the centres' extent on each axis; the
+//! boundary between bins with the lowest cost `2 * BOX_TEST_COST +
+//! OBJECT_TEST_COST * (area(L) * |L| + area(R) * |R|) / area(node)` splits
+//! the node, unless keeping it as a leaf (`OBJECT_TEST_COST * |objects|`)
+//! is no dearer: leaf sizes come from the cost model. Below depth
+//! [`DEPTH_LIMIT`] a split divides the objects at their median instead, so
+//! the depth never exceeds `DEPTH_LIMIT + 32`. Large nodes build their two
+//! subtrees in parallel (`rayon::join`).
+//!
+//! Layout: nodes in depth-first preorder; an interior node's first child
+//! follows it and its second is `offset` nodes after it; a leaf's objects are
+//! `order[offset..offset + count]`. Traversal goes front to back: both child
+//! boxes are tested, the nearer entered and the farther kept on a stack with
+//! its entry distance, which is dropped when it lies beyond the best hit.
+//!
+//! Invariants: `count == 0` exactly for interior nodes; every node's box is
+//! the union of its children's (leaves: of their objects' reference boxes);
+//! the depth is below [`STACK_SIZE`], the traversal stack's capacity.
+
+use super::{
+    any_hit, closest_hit, reference_boxes, validate, BoxTest, BvhReport, Contents, Hierarchy,
+    ObjectQuery, Traversal, BOX_TEST_COST, OBJECT_TEST_COST,
+};
+use crate::accel::{Accelerator, Hit};
+use crate::geometry::Primitive;
+use crate::math::{Aabb, Ray, Vec3};
+use crate::stats::RayCounters;
+use std::ops::ControlFlow;
+
+/// Fewest and most bins per axis; requests outside are clamped.
+const MIN_BINS: u32 = 2;
+const MAX_BINS: u32 = 32;
+
+/// Depth from which splits fall back to the median.
+const DEPTH_LIMIT: usize = 48;
+/// Capacity of the traversal stack: above `DEPTH_LIMIT` plus the 32 median
+/// levels that at most `u32::MAX` objects need.
+const STACK_SIZE: usize = 96;
+/// Nodes with at least this many objects build their subtrees in parallel.
+const PARALLEL_MIN_OBJECTS: usize = 4096;
+
+/// A node of the flattened hierarchy.
+#[derive(Clone, Copy, Debug)]
+struct SahNode {
+    bounds: Aabb,
+    /// Leaf: first object in `order`. Interior: distance to the second child.
+    offset: u32,
+    /// Leaf: number of objects (at least one). Interior: zero.
+    count: u32,
+}
+
+/// A binned-SAH hierarchy over a scene's objects.
+pub struct SahBvh<'s> {
+    objects: &'s [Primitive],
+    nodes: Vec<SahNode>,
+    /// The objects in leaf order.
+    order: Vec<u32>,
+    bins: u32,
+}
+
+/// An object as the builder moves it around.
+#[derive(Clone, Copy, Debug)]
+struct Reference {
+    bounds: Aabb,
+    centre: Vec3,
+    object: u32,
+}
+
+impl<'s> SahBvh<'s> {
+    /// Builds the hierarchy with `bins` bins per axis (clamped to
+    /// `MIN_BINS..=MAX_BINS`).
+    pub fn new(objects: &'s [Primitive], bins: u32) -> SahBvh<'s> {
+        SahBvh::with_depth_limit(objects, bins, DEPTH_LIMIT)
+    }
+
+    /// [`SahBvh::new`] with median splits from `depth_limit` on.
+    fn with_depth_limit(objects: &'s [Primitive], bins: u32, depth_limit: usize) -> SahBvh<'s> {
+        let bins = bins.clamp(MIN_BINS, MAX_BINS);
+        let settings = Settings {
+            bins: bins as usize,
+            depth_limit: depth_limit.min(DEPTH_LIMIT),
+        };
+        let mut refs: Vec<Reference> = reference_boxes(objects)
+            .into_iter()
+            .enumerate()
+            .map(|(i, bounds)| Reference {
+                bounds,
+                centre: bounds.centre(),
+                object: i as u32,
+            })
+            .collect();
+        let mut nodes = Vec::with_capacity(refs.len());
+        if !refs.is_empty() {
+            build(&mut refs, 0, 0, &settings, &mut nodes);
+        }
+        SahBvh {
+            objects,
+            nodes,
+            order: refs.iter().map(|r| r.object).collect(),
+            bins,
+        }
+    }
+
+    /// The structure report, with every broken invariant listed.
+    pub fn validate(&self) -> BvhReport {
+        let mut report = validate(self, &reference_boxes(self.objects));
+        if report.max_depth >= STACK_SIZE {
+            report.errors.push(format!(
+                "depth {} exceeds the traversal stack of {STACK_SIZE}",
+                report.max_depth
+            ));
+        }
+        report
+    }
+
+    /// The two children of interior node `index`.
+    #[inline]
+    fn children(&self, index: usize) -> (usize, usize) {
+        (index + 1, index + self.nodes[index].offset as usize)
+    }
+}
+
+/// What the builder is told.
+#[derive(Clone, Copy, Debug)]
+struct Settings {
+    bins: usize,
+    /// Depth from which splits fall back to the median; at most [`DEPTH_LIMIT`].
+    depth_limit: usize,
+}
+
+/// Builds the subtree over `refs`, whose first element is `order[first]`,
+/// appending its nodes in preorder to `out`.
+fn build(
+    refs: &mut [Reference],
+    first: usize,
+    depth: usize,
+    settings: &Settings,
+    out: &mut Vec<SahNode>,
+) {
+    let (bounds, centres) = refs.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), r| {
+        (b.union(&r.bounds), c.union(&Aabb::new(r.centre, r.centre)))
+    });
+    let index = out.len();
+    let leaf = SahNode {
+        bounds,
+        offset: first as u32,
+        count: refs.len() as u32,
+    };
+    let Some(left_count) = partition(refs, &bounds, &centres, depth, settings) else {
+        out.push(leaf);
+        return;
+    };
+    out.push(SahNode {
+        bounds,
+        offset: 0,
+        count: 0,
+    });
+    let parallel = refs.len() >= PARALLEL_MIN_OBJECTS;
+    let (left, right) = refs.split_at_mut(left_count);
+    let right_first = first + left_count;
+    if parallel {
+        let ((), right_nodes) = rayon::join(
+            || build(left, first, depth + 1, settings, out),
+            || {
+                let mut nodes = Vec::with_capacity(right.len());
+                build(right, right_first, depth + 1, settings, &mut nodes);
+                nodes
+            },
+        );
+        out[index].offset = (out.len() - index) as u32;
+        out.extend(right_nodes);
+    } else {
+        build(left, first, depth + 1, settings, out);
+        out[index].offset = (out.len() - index) as u32;
+        build(right, right_first, depth + 1, settings, out);
+    }
+}
+
+/// Splits `refs` in place into two non-empty runs and returns the length of
+/// the first, or `None` when the cost model prefers a leaf.
+fn partition(
+    refs: &mut [Reference],
+    bounds: &Aabb,
+    centres: &Aabb,
+    depth: usize,
+    settings: &Settings,
+) -> Option<usize> {
+    if refs.len() < 2 {
+        return None;
+    }
+    let split = best_split(refs, centres, settings.bins)?;
+    let cost = 2.0 * BOX_TEST_COST + OBJECT_TEST_COST * split.weighted_area / bounds.area();
+    // A NaN cost (a box of zero area) keeps the leaf too.
+    if cost.is_nan() || cost >= OBJECT_TEST_COST * refs.len() as f64 {
+        return None;
+    }
+    if depth >= settings.depth_limit {
+        let axis = centres.extent().dominant_axis();
+        let mid = refs.len() / 2;
+        refs.select_nth_unstable_by(mid, |a, b| a.centre[axis].total_cmp(&b.centre[axis]));
+        return Some(mid);
+    }
+    // Two-pointer partition by the same bin function that counted the bins.
+    let (mut i, mut j) = (0, refs.len());
+    while i < j {
+        if split.binning.bin(&refs[i]) < split.boundary {
+            i += 1;
+        } else {
+            j -= 1;
+            refs.swap(i, j);
+        }
+    }
+    Some(i)
+}
+
+/// Equal intervals of the centres' extent along one axis.
+#[derive(Clone, Copy, Debug)]
+struct Binning {
+    axis: usize,
+    min: f64,
+    scale: f64,
+    bins: usize,
+}
+
+impl Binning {
+    /// `None` when the centres do not spread along `axis`.
+    fn new(centres: &Aabb, axis: usize, bins: usize) -> Option<Binning> {
+        let extent = centres.max[axis] - centres.min[axis];
+        (extent > 0.0 && extent.is_finite()).then(|| Binning {
+            axis,
+            min: centres.min[axis],
+            scale: bins as f64 / extent,
+            bins,
+        })
+    }
+
+    #[inline]
+    fn bin(&self, r: &Reference) -> usize {
+        // `as` saturates, so rounding below the minimum lands in bin 0.
+        (((r.centre[self.axis] - self.min) * self.scale) as usize).min(self.bins - 1)
+    }
+}
+
+/// The best bin boundary: bins below `boundary` go to the first child.
+struct Split {
+    binning: Binning,
+    boundary: usize,
+    /// `area(L) * |L| + area(R) * |R|`.
+    weighted_area: f64,
+}
+
+#[derive(Clone, Copy)]
+struct Bin {
+    bounds: Aabb,
+    count: usize,
+}
+
+/// Wald's binned sweep over the three axes. Kept out of line so that the
+/// bins do not sit in every frame of the recursive build.
+#[inline(never)]
+fn best_split(refs: &[Reference], centres: &Aabb, bins: usize) -> Option<Split> {
+    let mut best: Option<Split> = None;
+    for axis in 0..3 {
+        let Some(binning) = Binning::new(centres, axis, bins) else {
+            continue;
+        };
+        let mut counts = [Bin {
+            bounds: Aabb::EMPTY,
+            count: 0,
+        }; MAX_BINS as usize];
+        for r in refs {
+            let bin = &mut counts[binning.bin(r)];
+            bin.bounds = bin.bounds.union(&r.bounds);
+            bin.count += 1;
+        }
+        // right[k]: area times count of bins k.. together.
+        let mut right = [0.0; MAX_BINS as usize];
+        let (mut union, mut count) = (Aabb::EMPTY, 0);
+        for k in (1..bins).rev() {
+            union = union.union(&counts[k].bounds);
+            count += counts[k].count;
+            right[k] = union.area() * count as f64;
+        }
+        let (mut union, mut count) = (Aabb::EMPTY, 0);
+        for boundary in 1..bins {
+            union = union.union(&counts[boundary - 1].bounds);
+            count += counts[boundary - 1].count;
+            if count == 0 || count == refs.len() {
+                continue;
+            }
+            let weighted_area = union.area() * count as f64 + right[boundary];
+            if best
+                .as_ref()
+                .is_none_or(|b| weighted_area < b.weighted_area)
+            {
+                best = Some(Split {
+                    binning,
+                    boundary,
+                    weighted_area,
+                });
+            }
+        }
+    }
+    best
+}
+
+impl Hierarchy for SahBvh<'_> {
+    type Node = usize;
+
+    fn root(&self) -> Option<(Aabb, usize)> {
+        self.nodes.first().map(|n| (n.bounds, 0))
+    }
+
+    fn contents(&self, index: usize) -> Contents<usize> {
+        let node = self.nodes[index];
+        if node.count > 0 {
+            let first = node.offset as usize;
+            Contents::Leaf(self.order[first..first + node.count as usize].to_vec())
+        } else {
+            let (l, r) = self.children(index);
+            Contents::Interior(vec![(self.nodes[l].bounds, l), (self.nodes[r].bounds, r)])
+        }
+    }
+
+    fn bytes(&self) -> usize {
+        std::mem::size_of_val(self.nodes.as_slice()) + std::mem::size_of_val(self.order.as_slice())
+    }
+}
+
+impl Traversal for SahBvh<'_> {
+    fn objects(&self) -> &[Primitive] {
+        self.objects
+    }
+
+    fn traverse<Q: ObjectQuery>(&self, ray: &Ray, query: &mut Q, counters: &mut RayCounters) {
+        let Some(root) = self.nodes.first() else {
+            return;
+        };
+        let test = BoxTest::new(ray);
+        let mut cull = ray.t_max;
+        counters.box_tests += 1;
+        if test.entry(&root.bounds, cull).is_none() {
+            return;
+        }
+        // Farther children still to visit, with their entry distances.
+        let mut stack = [(0usize, 0.0f64); STACK_SIZE];
+        let mut top = 0;
+        let mut current = 0;
+        loop {
+            let node = &self.nodes[current];
+            counters.node_visits += 1;
+            counters.traversal_steps += 1;
+            if node.count > 0 {
+                counters.leaves_visited += 1;
+                let first = node.offset as usize;
+                for &object in &self.order[first..first + node.count as usize] {
+                    match query.test(object, counters) {
+                        ControlFlow::Break(()) => return,
+                        ControlFlow::Continue(t) => cull = t,
+                    }
+                }
+            } else {
+                let (l, r) = self.children(current);
+                counters.box_tests += 2;
+                let near_l = test.entry(&self.nodes[l].bounds, cull);
+                let near_r = test.entry(&self.nodes[r].bounds, cull);
+                match (near_l, near_r) {
+                    (Some(el), Some(er)) => {
+                        let (near, far, far_entry) = if er < el { (r, l, el) } else { (l, r, er) };
+                        stack[top] = (far, far_entry);
+                        top += 1;
+                        current = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        current = l;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        current = r;
+                        continue;
+                    }
+                    (None, None) => {}
+                }
+            }
+            // Resume at the nearest pending child not culled since it was pushed.
+            loop {
+                if top == 0 {
+                    return;
+                }
+                top -= 1;
+                let (index, entry) = stack[top];
+                if entry <= cull {
+                    current = index;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+impl Accelerator for SahBvh<'_> {
+    fn intersect(&self, ray: &Ray, counters: &mut RayCounters) -> Option<Hit> {
+        closest_hit(self, ray, counters)
+    }
+
+    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
+        any_hit(self, ray, counters)
+    }
+
+    fn structure(&self) -> serde_json::Value {
+        let mut report = self.validate().to_json();
+        if let Some(map) = report.as_object_mut() {
+            map.insert("bins".into(), self.bins.into());
+        }
+        report
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{random_scene, spd_scene};
+    use super::*;
+
+    #[test]
+    fn hierarchies_of_generated_scenes_are_valid() {
+        for (seed, n) in [(1, 0), (2, 1), (3, 2), (4, 3), (5, 17), (6, 300)] {
+            let scene = random_scene(seed, n);
+            for bins in [0, 2, 12, 32, 1000] {
+                let report = SahBvh::new(&scene.objects, bins).validate();
+                assert!(report.is_valid(), "{n} objects, {bins} bins:\n{report}");
+                assert_eq!(report.objects, n);
+            }
+        }
+    }
+
+    #[test]
+    fn hierarchies_of_spd_scenes_are_valid_and_cheaper_than_a_flat_list() {
+        for name in ["balls-4", "gears-4", "teapot-6", "tetra-6"] {
+            let scene = spd_scene(name);
+            let report = SahBvh::new(&scene.objects, 16).validate();
+            assert!(report.is_valid(), "{name}:\n{report}");
+            assert!(report.max_depth < DEPTH_LIMIT, "{name}: {report}");
+            assert!(
+                report.sah_cost < 0.1 * scene.objects.len() as f64,
+                "{name}: {report}"
+            );
+        }
+    }
+
+    #[test]
+    fn median_splits_below_the_depth_limit_keep_the_tree_valid_and_shallow() {
+        let scene = random_scene(8, 500);
+        for limit in [0, 1, 3] {
+            let report = SahBvh::with_depth_limit(&scene.objects, 16, limit).validate();
+            assert!(report.is_valid(), "depth limit {limit}:\n{report}");
+            // Median splits halve: at most ceil(log2(500)) = 9 levels below the limit.
+            assert!(
+                report.max_depth <= limit + 9,
+                "depth limit {limit}: {report}"
+            );
+        }
+    }
+
+    #[test]
+    fn validate_reports_a_loose_leaf() {
+        let scene = random_scene(9, 40);
+        let mut bvh = SahBvh::new(&scene.objects, 16);
+        assert!(bvh.validate().is_valid());
+        let last = bvh.nodes.len() - 1;
+        bvh.nodes[last].bounds = bvh.nodes[last].bounds.expanded(1.0);
+        let report = bvh.validate();
+        assert!(
+            report
+                .errors
+                .iter()
+                .any(|e| e.contains("outside its parent")),
+            "{report}"
+        );
+        assert!(
+            report.errors.iter().any(|e| e.contains("not tight")),
+            "{report}"
+        );
+    }
+}
