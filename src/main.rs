@@ -66,9 +66,9 @@ struct AccelArgs {
 /// Options of the accelerators' builders.
 #[derive(Args)]
 struct BuildArgs {
-    /// Order in which bvh-gs inserts the objects (default: shuffled).
-    #[arg(long, value_enum)]
-    insertion_order: Option<OrderArg>,
+    /// Order in which bvh-gs inserts the objects.
+    #[arg(long, value_enum, default_value_t = OrderArg::Shuffled)]
+    insertion_order: OrderArg,
     /// Seed of the shuffled insertion order of bvh-gs.
     #[arg(long, default_value_t = 1)]
     shuffle_seed: u64,
@@ -88,11 +88,9 @@ enum OrderArg {
 
 impl BuildArgs {
     fn options(&self) -> BuildOptions {
-        let defaults = BuildOptions::default();
         let insertion_order = match self.insertion_order {
-            None => defaults.insertion_order,
-            Some(OrderArg::File) => InsertionOrder::File,
-            Some(OrderArg::Shuffled) => InsertionOrder::Shuffled {
+            OrderArg::File => InsertionOrder::File,
+            OrderArg::Shuffled => InsertionOrder::Shuffled {
                 seed: self.shuffle_seed,
             },
         };

@@ -108,7 +108,10 @@ impl std::str::FromStr for AccelKind {
 /// Options of the structures' builders.
 #[derive(Clone, Debug)]
 pub struct BuildOptions {
-    /// Order in which `bvh-gs` inserts the objects.
+    /// Order in which `bvh-gs` inserts the objects. Default: shuffled with
+    /// seed 1, as Goldsmith & Salmon advise: file order is a little better on
+    /// the small balls-4 but worse on teapot-6 and tetra-6, and on the 600k
+    /// spheres of balls-6 it builds a tree 9980 deep with 7 times the cost.
     pub insertion_order: InsertionOrder,
     /// Bins per axis of the `bvh-sah` build (clamped to 2..=32).
     pub sah_bins: u32,

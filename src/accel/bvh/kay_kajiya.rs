@@ -23,6 +23,9 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::ops::ControlFlow;
 
+/// Initial capacity of the queue, enough for most rays without regrowing.
+const QUEUE_CAPACITY: usize = 64;
+
 /// A box on the queue; ordered so that the max-heap yields the nearest.
 #[derive(Clone, Copy, Debug)]
 struct Queued {
@@ -61,7 +64,7 @@ impl Traversal for GoldsmithSalmonBvh<'_> {
         };
         let test = BoxTest::new(ray);
         let mut cull = ray.t_max;
-        let mut queue = BinaryHeap::new();
+        let mut queue = BinaryHeap::with_capacity(QUEUE_CAPACITY);
         counters.box_tests += 1;
         if let Some(entry) = test.entry(&root.bounds, cull) {
             queue.push(Queued {
@@ -84,14 +87,15 @@ impl Traversal for GoldsmithSalmonBvh<'_> {
                     }
                 }
                 Target::Node(node) => {
-                    let children = self.children_of(node);
-                    counters.box_tests += children.len() as u64;
-                    queue.extend(children.iter().filter_map(|c| {
-                        test.entry(&c.bounds, cull).map(|entry| Queued {
-                            entry,
-                            target: c.target,
-                        })
-                    }));
+                    for c in self.children_of(node) {
+                        counters.box_tests += 1;
+                        if let Some(entry) = test.entry(&c.bounds, cull) {
+                            queue.push(Queued {
+                                entry,
+                                target: c.target,
+                            });
+                        }
+                    }
                 }
             }
         }

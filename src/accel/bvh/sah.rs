@@ -8,16 +8,18 @@
 //! boundary between bins with the lowest cost `2 * BOX_TEST_COST +
 //! OBJECT_TEST_COST * (area(L) * |L| + area(R) * |R|) / area(node)` splits
 //! the node, unless keeping it as a leaf (`OBJECT_TEST_COST * |objects|`)
-//! is no dearer: leaf sizes come from the cost model. Below depth
-//! [`DEPTH_LIMIT`] a split divides the objects at their median instead, so
-//! the depth never exceeds `DEPTH_LIMIT + 32`. Large nodes build their two
-//! subtrees in parallel (`rayon::join`).
+//! is no dearer: leaf sizes come from the cost model. From depth
+//! [`DEPTH_LIMIT`] on, a split divides the objects at their median instead,
+//! so the depth never exceeds `DEPTH_LIMIT + 32`. Large nodes build their
+//! two subtrees in parallel (`rayon::join`).
 //!
 //! Layout: nodes in depth-first preorder; an interior node's first child
 //! follows it and its second is `offset` nodes after it; a leaf's objects are
 //! `order[offset..offset + count]`. Traversal goes front to back: both child
 //! boxes are tested, the nearer entered and the farther kept on a stack with
 //! its entry distance, which is dropped when it lies beyond the best hit.
+//! The ray–box test is the shared sign-selected slab test (`BoxTest`), free
+//! of NaN for axis-parallel rays.
 //!
 //! Invariants: `count == 0` exactly for interior nodes; every node's box is
 //! the union of its children's (leaves: of their objects' reference boxes);
@@ -42,6 +44,9 @@ const DEPTH_LIMIT: usize = 48;
 /// Capacity of the traversal stack: above `DEPTH_LIMIT` plus the 32 median
 /// levels that at most `u32::MAX` objects need.
 const STACK_SIZE: usize = 96;
+/// The smaller stack of trees shallower than this, which most are; a
+/// smaller array is cheaper to set up for every ray.
+const SHALLOW_STACK_SIZE: usize = 32;
 /// Nodes with at least this many objects build their subtrees in parallel.
 const PARALLEL_MIN_OBJECTS: usize = 4096;
 
@@ -61,6 +66,8 @@ pub struct SahBvh<'s> {
     nodes: Vec<SahNode>,
     /// The objects in leaf order.
     order: Vec<u32>,
+    /// Depth of the deepest leaf, the root at depth 0.
+    depth: usize,
     bins: u32,
 }
 
@@ -101,6 +108,7 @@ impl<'s> SahBvh<'s> {
         }
         SahBvh {
             objects,
+            depth: max_depth(&nodes),
             nodes,
             order: refs.iter().map(|r| r.object).collect(),
             bins,
@@ -110,10 +118,10 @@ impl<'s> SahBvh<'s> {
     /// The structure report, with every broken invariant listed.
     pub fn validate(&self) -> BvhReport {
         let mut report = validate(self, &reference_boxes(self.objects));
-        if report.max_depth >= STACK_SIZE {
+        if report.max_depth >= STACK_SIZE || report.max_depth != self.depth {
             report.errors.push(format!(
-                "depth {} exceeds the traversal stack of {STACK_SIZE}",
-                report.max_depth
+                "depth {} (recorded {}) exceeds the traversal stack of {STACK_SIZE}",
+                report.max_depth, self.depth
             ));
         }
         report
@@ -124,6 +132,23 @@ impl<'s> SahBvh<'s> {
     fn children(&self, index: usize) -> (usize, usize) {
         (index + 1, index + self.nodes[index].offset as usize)
     }
+}
+
+/// Depth of the deepest node of a preorder array, where children follow
+/// their parents.
+fn max_depth(nodes: &[SahNode]) -> usize {
+    let mut depth = vec![0; nodes.len()];
+    for (i, node) in nodes.iter().enumerate() {
+        if node.count == 0 {
+            for child in [i + 1, i + node.offset as usize] {
+                let below = depth[i] + 1;
+                if let Some(d) = depth.get_mut(child) {
+                    *d = below;
+                }
+            }
+        }
+    }
+    depth.into_iter().max().unwrap_or(0)
 }
 
 /// What the builder is told.
@@ -339,6 +364,23 @@ impl Traversal for SahBvh<'_> {
     }
 
     fn traverse<Q: ObjectQuery>(&self, ray: &Ray, query: &mut Q, counters: &mut RayCounters) {
+        if self.depth < SHALLOW_STACK_SIZE {
+            self.traverse_with_stack::<SHALLOW_STACK_SIZE, Q>(ray, query, counters);
+        } else {
+            self.traverse_with_stack::<STACK_SIZE, Q>(ray, query, counters);
+        }
+    }
+}
+
+impl SahBvh<'_> {
+    /// The traversal with a stack of `N` entries, more than the tree's depth.
+    #[inline(always)]
+    fn traverse_with_stack<const N: usize, Q: ObjectQuery>(
+        &self,
+        ray: &Ray,
+        query: &mut Q,
+        counters: &mut RayCounters,
+    ) {
         let Some(root) = self.nodes.first() else {
             return;
         };
@@ -349,7 +391,7 @@ impl Traversal for SahBvh<'_> {
             return;
         }
         // Farther children still to visit, with their entry distances.
-        let mut stack = [(0usize, 0.0f64); STACK_SIZE];
+        let mut stack = [(0usize, 0.0f64); N];
         let mut top = 0;
         let mut current = 0;
         loop {
