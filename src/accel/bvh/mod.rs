@@ -491,27 +491,28 @@ mod tests {
 
     #[test]
     fn hit_points_lie_strictly_inside_reference_boxes() {
-        let scene = random_scene(3, 80);
-        let boxes = reference_boxes(&scene.objects);
-        let mut rng = Rng(11);
-        let mut hits = 0;
-        for _ in 0..4000 {
-            let target = rng.point(4.0);
-            let origin = rng.point(8.0);
-            if (target - origin).length() == 0.0 {
-                continue;
-            }
-            let ray = Ray::new(origin, target - origin, 0.0, f64::INFINITY);
-            let test = BoxTest::new(&ray);
-            for (object, b) in scene.objects.iter().zip(&boxes) {
-                if let Some(t) = object.intersect(&ray) {
-                    hits += 1;
-                    let entry = test.entry(b, t).expect("a hit lies in its reference box");
-                    assert!(entry < t, "entry {entry} not before hit {t}");
+        for scene in [random_scene(3, 80), axis_aligned_squares()] {
+            let boxes = reference_boxes(&scene.objects);
+            let mut rng = Rng(11);
+            let mut hits = 0;
+            for _ in 0..4000 {
+                let target = rng.point(4.0);
+                let origin = rng.point(8.0);
+                if (target - origin).length() == 0.0 {
+                    continue;
+                }
+                let ray = Ray::new(origin, target - origin, 0.0, f64::INFINITY);
+                let test = BoxTest::new(&ray);
+                for (object, b) in scene.objects.iter().zip(&boxes) {
+                    if let Some(t) = object.intersect(&ray) {
+                        hits += 1;
+                        let entry = test.entry(b, t).expect("a hit lies in its reference box");
+                        assert!(entry < t, "entry {entry} not before hit {t}");
+                    }
                 }
             }
+            assert!(hits > 100);
         }
-        assert!(hits > 100);
     }
 
     /// Axis-aligned squares in the planes x, y, z = k / 3: a hit's `t` comes
