@@ -5,7 +5,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use octobeam::accel::{self, AccelKind, BuildOptions, InsertionOrder};
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::{Camera, ParseOptions, Scene};
-use octobeam::visibility::RayByRay;
+use octobeam::visibility::{primary_of, RayByRay};
 use serde_json::json;
 use std::error::Error;
 use std::io::IsTerminal;
@@ -297,8 +297,9 @@ fn run_render(args: RenderArgs) -> CliResult {
             let build_seconds = start.elapsed().as_secs_f64();
             let tiles = grid.tiles(settings.tile_pixels).len() as u64;
             let progress = Progress::new(2 * tiles, "rendering");
-            let primary = RayByRay { accel: &*accel };
-            let output = render::render(&scene, &*accel, &primary, &settings, &|| progress.tick())?;
+            let ray_by_ray = RayByRay { accel: &*accel };
+            let primary = primary_of(&*accel, &ray_by_ray);
+            let output = render::render(&scene, &*accel, primary, &settings, &|| progress.tick())?;
             progress.bar.finish_and_clear();
             Ok((output, build_seconds, accel.structure()))
         })
@@ -346,7 +347,8 @@ fn run_hits(args: HitsArgs) -> CliResult {
     let camera = Camera::new(&scene.view, width, height)?;
     let grid = render::sampling::SampleGrid::new(camera, 1, None);
     let accel = accel::build(args.accel.accel, &scene, &args.accel.build.options());
-    let hits = octobeam::hits::pixel_hits(&grid, &RayByRay { accel: &*accel });
+    let ray_by_ray = RayByRay { accel: &*accel };
+    let hits = octobeam::hits::pixel_hits(&grid, primary_of(&*accel, &ray_by_ray));
     if args.summary {
         print_line(&hits.iter().filter(|h| h.is_some()).count().to_string())?;
     }

@@ -37,6 +37,14 @@ pub trait PrimaryVisibility: Sync {
     );
 }
 
+/// The primary stage of a method: its own (beams) or ray by ray through it.
+pub fn primary_of<'a>(
+    accel: &'a dyn Accelerator,
+    ray_by_ray: &'a RayByRay<'a>,
+) -> &'a dyn PrimaryVisibility {
+    accel.primary_visibility().unwrap_or(ray_by_ray)
+}
+
 /// Primary visibility one ray at a time through an accelerator.
 pub struct RayByRay<'a> {
     pub accel: &'a dyn Accelerator,

@@ -53,6 +53,12 @@ pub trait Accelerator: Send + Sync {
     fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool;
     /// The structure report of `octobeam stats`, as a JSON object.
     fn structure(&self) -> serde_json::Value;
+    /// The method's own primary-visibility stage (the beam tracer), when it
+    /// has one; otherwise primary rays go one by one through `intersect`
+    /// ([`crate::visibility::primary_of`]).
+    fn primary_visibility(&self) -> Option<&dyn crate::visibility::PrimaryVisibility> {
+        None
+    }
 }
 
 /// The acceleration methods, by the names the command line uses.
