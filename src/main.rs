@@ -2,8 +2,11 @@
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use octobeam::accel::grid::MAX_CELLS;
+use octobeam::accel::octree::OctreeOptions;
 use octobeam::accel::{self, AccelKind, BuildOptions};
 use octobeam::render::{self, RenderSettings};
+use octobeam::scene::generate::{Generator, DEFAULT_SEED};
 use octobeam::scene::{Camera, ParseOptions, Scene};
 use octobeam::visibility::RayByRay;
 use serde_json::json;
@@ -35,6 +38,8 @@ enum Command {
     Info(InfoArgs),
     /// Build an accelerator and print its structure report as JSON.
     Stats(StatsArgs),
+    /// Write one of the paper's generated scenes as NFF.
+    Gen(GenArgs),
 }
 
 #[derive(Args)]
@@ -65,17 +70,83 @@ struct AccelArgs {
 
 /// Options of the accelerators' builders.
 #[derive(Args)]
-struct BuildArgs {}
+struct BuildArgs {
+    /// Octree: a node with at most this many objects becomes a leaf.
+    #[arg(long, default_value_t = OctreeOptions::default().max_objects)]
+    max_objects: usize,
+    /// Octree: a node at this depth becomes a leaf (root depth 0).
+    #[arg(long, default_value_t = OctreeOptions::default().max_depth,
+          value_parser = clap::value_parser!(u32).range(0..=OctreeOptions::DEPTH_LIMIT as i64))]
+    octree_max_depth: u32,
+    /// Octree: store an object only in the cells its surface meets, not in
+    /// every cell its bounding box overlaps.
+    #[arg(long)]
+    exact_overlap: bool,
+    /// Octree and grid: test each object at most once per ray.
+    #[arg(long, value_name = "on|off", default_value = if accel::DEFAULT_MAILBOX { "on" } else { "off" },
+          value_parser = parse_on_off, action = clap::ArgAction::Set)]
+    mailbox: bool,
+    /// Grid: cells per axis, N or NxMxK (default: about --grid-lambda cells per object).
+    #[arg(long, value_name = "N|NxMxK", value_parser = parse_grid_resolution)]
+    grid_res: Option<[u32; 3]>,
+    /// Grid: cells per object when --grid-res is not given.
+    #[arg(long, default_value_t = accel::grid::DEFAULT_LAMBDA, value_parser = parse_lambda)]
+    grid_lambda: f64,
+}
 
 impl BuildArgs {
     fn options(&self) -> BuildOptions {
-        BuildOptions::default()
+        BuildOptions {
+            octree: OctreeOptions {
+                max_objects: self.max_objects,
+                max_depth: self.octree_max_depth,
+                exact_overlap: self.exact_overlap,
+            },
+            mailbox: self.mailbox,
+            grid_resolution: self.grid_res,
+            grid_lambda: self.grid_lambda,
+        }
     }
+}
+
+fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("expected 'on' or 'off', found '{s}'")),
+    }
+}
+
+fn parse_grid_resolution(s: &str) -> Result<[u32; 3], String> {
+    let parts: Vec<&str> = s.split('x').collect();
+    let numbers = parts
+        .iter()
+        .map(|p| p.parse::<u32>().ok().filter(|&n| n > 0))
+        .collect::<Option<Vec<u32>>>()
+        .ok_or_else(|| format!("expected N or NxMxK with positive whole numbers, found '{s}'"))?;
+    let res = match numbers[..] {
+        [n] => [n, n, n],
+        [x, y, z] => [x, y, z],
+        _ => return Err(format!("expected N or NxMxK, found '{s}'")),
+    };
+    let cells: u64 = res.iter().map(|&n| n as u64).product();
+    if cells > MAX_CELLS {
+        return Err(format!("expected at most {MAX_CELLS} cells, found {cells}"));
+    }
+    Ok(res)
+}
+
+fn parse_lambda(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|l| l.is_finite() && *l > 0.0)
+        .ok_or_else(|| format!("expected a positive number of cells per object, found '{s}'"))
 }
 
 #[derive(Args)]
 struct RenderArgs {
-    /// NFF scene file; omitted, the built-in default scene.
+    /// NFF scene file, or a generated scene (paper-random, paper-cluster,
+    /// optionally NAME:SEED); omitted, the built-in default scene.
     scene: Option<PathBuf>,
     /// Output image: PNG, or PPM when the name ends in .ppm.
     #[arg(short, long, default_value = "octobeam.png")]
@@ -111,7 +182,7 @@ struct RenderArgs {
 
 #[derive(Args)]
 struct HitsArgs {
-    /// NFF scene file.
+    /// NFF scene file, or a generated scene (NAME or NAME:SEED).
     scene: PathBuf,
     /// Output file of the dump (required unless --summary).
     #[arg(short, long, required_unless_present = "summary")]
@@ -129,7 +200,7 @@ struct HitsArgs {
 
 #[derive(Args)]
 struct StatsArgs {
-    /// NFF scene file.
+    /// NFF scene file, or a generated scene (NAME or NAME:SEED).
     scene: PathBuf,
     #[command(flatten)]
     accel: AccelArgs,
@@ -139,10 +210,23 @@ struct StatsArgs {
 
 #[derive(Args)]
 struct InfoArgs {
-    /// NFF scene file.
+    /// NFF scene file, or a generated scene (NAME or NAME:SEED).
     scene: PathBuf,
     #[command(flatten)]
     scene_args: SceneArgs,
+}
+
+#[derive(Args)]
+struct GenArgs {
+    /// Which scene.
+    #[arg(value_enum)]
+    generator: Generator,
+    /// Seed of the generator; the same seed gives the same file.
+    #[arg(long, default_value_t = DEFAULT_SEED)]
+    seed: u64,
+    /// Output NFF file (default: standard output).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
 }
 
 fn parse_spp(s: &str) -> Result<u32, String> {
@@ -165,6 +249,7 @@ fn main() -> ExitCode {
         Command::Hits(args) => run_hits(args),
         Command::Info(args) => run_info(args),
         Command::Stats(args) => run_stats(args),
+        Command::Gen(args) => run_gen(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -177,14 +262,21 @@ fn main() -> ExitCode {
 
 type CliResult = Result<(), Box<dyn Error>>;
 
-/// Loads a scene file (or the default scene), printing lenient-mode warnings.
+/// Loads a scene file, a generated scene (a generator's name, optionally
+/// `NAME:SEED`, takes precedence over a file of that name; write `./NAME`
+/// for the file) or the default scene, printing lenient-mode warnings.
 fn load_scene(path: Option<&Path>, args: &SceneArgs) -> Result<Scene, Box<dyn Error>> {
     let options = ParseOptions {
         lenient: args.lenient,
     };
-    let scene = match path {
-        Some(path) => Scene::load(path, &options)?,
-        None => Scene::default_scene(),
+    let generated = match path.and_then(|p| p.to_str()) {
+        Some(spec) => Generator::parse_spec(spec)?,
+        None => None,
+    };
+    let scene = match (generated, path) {
+        (Some((generator, seed)), _) => generator.scene(seed)?,
+        (None, Some(path)) => Scene::load(path, &options)?,
+        (None, None) => Scene::default_scene(),
     };
     for warning in &scene.warnings {
         eprintln!("{warning}");
@@ -364,6 +456,15 @@ fn run_stats(args: StatsArgs) -> CliResult {
         map.insert("build_seconds".into(), json!(build_seconds));
     }
     print_json(&report)
+}
+
+fn run_gen(args: GenArgs) -> CliResult {
+    let text = args.generator.nff(args.seed);
+    match &args.output {
+        Some(path) => std::fs::write(path, text)
+            .map_err(|e| format!("{}: cannot write the scene: {e}", path.display()).into()),
+        None => print_line(text.trim_end()),
+    }
 }
 
 /// Prints a line on stdout; a closed pipe (`octobeam ... | head`) is not an error.

@@ -6,20 +6,69 @@
 //! One generic driver ([`assert_matches_brute`]) serves every method: each
 //! configuration in [`configs`] is checked by the same code.
 
-use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Hit};
-use octobeam::math::{Ray, Vec3};
+use octobeam::accel::octree::{Octree, OctreeOptions};
+use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Grid, Hit};
+use octobeam::math::{Aabb, Ray, Vec3};
 use octobeam::render::sampling::SampleGrid;
+use octobeam::scene::generate::Generator;
 use octobeam::scene::{nff, Camera, ParseOptions, Scene};
 use octobeam::stats::RayCounters;
 use proptest::prelude::*;
 
-/// Every accelerator configuration under test, brute force excluded.
+/// Every accelerator configuration under test, brute force excluded: each
+/// method with its defaults, and for the octree methods mailboxing toggled,
+/// exact overlap, and tiny and deep build rules; the grid at its default, a
+/// single cell and a very fine resolution.
 fn configs() -> Vec<(String, AccelKind, BuildOptions)> {
-    AccelKind::all()
+    let base = BuildOptions::default();
+    let rule = |max_objects, max_depth, exact_overlap| BuildOptions {
+        octree: OctreeOptions {
+            max_objects,
+            max_depth,
+            exact_overlap,
+        },
+        ..BuildOptions::default()
+    };
+    let mut out: Vec<(String, AccelKind, BuildOptions)> = AccelKind::all()
         .iter()
         .filter(|&&k| k != AccelKind::Brute)
-        .map(|&k| (k.name().to_string(), k, BuildOptions::default()))
-        .collect()
+        .map(|&k| (k.name().to_string(), k, base.clone()))
+        .collect();
+    let octrees = [
+        AccelKind::OctreeRoot,
+        AccelKind::OctreeSamet,
+        AccelKind::OctreeLinks,
+        AccelKind::OctreeRevelles,
+    ];
+    for kind in octrees {
+        let name = kind.name();
+        let variants = [
+            (
+                format!("mailbox {}", if base.mailbox { "off" } else { "on" }),
+                BuildOptions {
+                    mailbox: !base.mailbox,
+                    ..base.clone()
+                },
+            ),
+            (
+                "exact overlap".to_string(),
+                rule(base.octree.max_objects, base.octree.max_depth, true),
+            ),
+            ("1 object, depth 3".to_string(), rule(1, 3, false)),
+            ("1 object, depth 6, exact".to_string(), rule(1, 6, true)),
+        ];
+        for (what, options) in variants {
+            out.push((format!("{name}, {what}"), kind, options));
+        }
+    }
+    for (what, res) in [("1 cell", [1, 1, 1]), ("64^3 cells", [64, 64, 64])] {
+        let options = BuildOptions {
+            grid_resolution: Some(res),
+            ..base.clone()
+        };
+        out.push((format!("grid, {what}"), AccelKind::Grid, options));
+    }
+    out
 }
 
 /// The generic driver: for every configuration, every ray's closest hit and
@@ -299,4 +348,117 @@ fn primary_rays_of_every_spd_scene() {
         let scene = Scene::load(&path, &ParseOptions::default()).unwrap();
         assert_matches_brute(&scene, &primary_rays(&scene, 24, 24), name);
     }
+}
+
+#[test]
+fn primary_rays_of_the_paper_scenes() {
+    for generator in Generator::all() {
+        let scene = generator.scene(1).expect("generated scenes parse");
+        assert_matches_brute(&scene, &primary_rays(&scene, 32, 32), generator.name());
+    }
+}
+
+/// A few of `values`, spread over them, ends included.
+fn spread(values: &[f64], count: usize) -> Vec<f64> {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    if v.len() <= count {
+        return v;
+    }
+    (0..count)
+        .map(|i| v[i * (v.len() - 1) / (count - 1)])
+        .collect()
+}
+
+/// Rays along the lines where the planes `coords[0] x coords[1] x
+/// coords[2]` meet: from outside the box along every axis, and from the
+/// lattice points along the axes and the diagonals.
+fn rays_along_lattice(b: &Aabb, coords: [Vec<f64>; 3]) -> Vec<Ray> {
+    let mut rays = vec![];
+    let pad = b.diagonal() + 1.0;
+    for axis in 0..3 {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        for &cu in &coords[u] {
+            for &cv in &coords[v] {
+                let line = Vec3::ZERO.with_axis(u, cu).with_axis(v, cv);
+                for sign in [-1.0, 1.0] {
+                    let start = if sign > 0.0 { b.min[axis] } else { b.max[axis] };
+                    let origin = line.with_axis(axis, start - sign * pad);
+                    let dir = Vec3::ZERO.with_axis(axis, sign);
+                    rays.push(Ray::new(origin, dir, 0.0, f64::INFINITY));
+                }
+            }
+        }
+    }
+    let diagonals = [
+        Vec3::new(1.0, 1.0, 0.0),
+        Vec3::new(-1.0, 0.0, 1.0),
+        Vec3::new(0.0, -1.0, -1.0),
+        Vec3::new(1.0, -1.0, 1.0),
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(0.0, -1.0, 0.0),
+    ];
+    for &x in &coords[0] {
+        for &y in &coords[1] {
+            for &z in &coords[2] {
+                for d in diagonals {
+                    rays.push(Ray::new(Vec3::new(x, y, z), d, 0.0, f64::INFINITY));
+                }
+            }
+        }
+    }
+    rays
+}
+
+/// Rays along the edges and through the corners of the cells of the actual
+/// octree and grid built over each scene.
+#[test]
+fn rays_along_the_cell_edges_of_the_actual_structures() {
+    let scenes = [
+        ("random scene", parse(&random_scene(11, 120))),
+        ("paper-cluster", Generator::PaperCluster.scene(1).unwrap()),
+    ];
+    for (name, scene) in scenes {
+        let tree = Octree::build(&scene.objects, OctreeOptions::default());
+        let root = tree.root().bounds;
+        let coords: [Vec<f64>; 3] = std::array::from_fn(|axis| {
+            let planes: Vec<f64> = tree
+                .nodes
+                .iter()
+                .flat_map(|n| [n.bounds.min[axis], n.bounds.max[axis]])
+                .collect();
+            spread(&planes, 9)
+        });
+        let mut rays = rays_along_lattice(&root, coords);
+        let grid = Grid::build(&scene.objects, None, accel::grid::DEFAULT_LAMBDA, true);
+        let coords: [Vec<f64>; 3] = std::array::from_fn(|axis| spread(grid.planes(axis), 7));
+        rays.extend(rays_along_lattice(&root, coords));
+        assert_matches_brute(&scene, &rays, &format!("{name}, rays along cell edges"));
+    }
+}
+
+/// Exact ties in `t` go to the lower index even when the higher-index object
+/// is found first, in an earlier leaf or cell: a small square (object 0)
+/// inside a large coplanar square (object 1), both in the plane z = 0 with
+/// the exact normal, among spheres that make the structures split.
+#[test]
+fn ties_go_to_the_lower_index_across_cells() {
+    let mut text = format!(
+        "{CAMERA}p 4\n0.25 0.25 0\n1.5 0.25 0\n1.5 1.5 0\n0.25 1.5 0\np 4\n-4 -4 0\n4 -4 0\n4 4 0\n-4 4 0\n"
+    );
+    let mut rng = Rng(5);
+    for _ in 0..40 {
+        let c = rng.point(4.0);
+        text += &format!("s {} {} {} 0.2\n", c.x, c.y, c.z);
+    }
+    let scene = parse(&text);
+    let mut rays = vec![];
+    for i in 0..400 {
+        let target = Vec3::new(rng.range(0.25, 1.5), rng.range(0.25, 1.5), 0.0);
+        let origin = Vec3::new(rng.range(-4.0, 4.0), rng.range(-4.0, 4.0), 4.0);
+        let origin = if i % 2 == 0 { origin } else { -origin };
+        rays.push(Ray::new(origin, target - origin, 0.0, f64::INFINITY));
+    }
+    assert_matches_brute(&scene, &rays, "coplanar squares");
 }

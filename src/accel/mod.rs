@@ -8,13 +8,17 @@
 //! force finds some hit in `(t_min, t_max)`.
 
 mod brute;
+mod candidates;
+pub mod grid;
 pub mod octree;
 
 pub use brute::BruteForce;
+pub use grid::Grid;
 
 use crate::math::Ray;
 use crate::scene::Scene;
 use crate::stats::RayCounters;
+use octree::{LeafToLeaf, NeighbourLinks, OctreeOptions, Revelles, RootDescent, SametParent};
 
 /// The first object a ray meets.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,18 +62,44 @@ pub trait Accelerator: Send + Sync {
 pub enum AccelKind {
     /// Every ray against every object (Whitted 1980); the reference.
     Brute,
+    /// Octree, leaf to leaf; the next leaf by descending from the root just
+    /// past the exit point (Glassner 1984).
+    OctreeRoot,
+    /// Octree, leaf to leaf; the neighbour by Samet's common-ancestor method
+    /// (Samet 1989), then a descent: the paper's "Samet-Estándar".
+    OctreeSamet,
+    /// Octree, leaf to leaf; the neighbour by precomputed links (Endl &
+    /// Sommer 1994), then a descent: the paper's "Samet-Net".
+    OctreeLinks,
+    /// Octree, top-down parametric traversal with the next-node table
+    /// (Revelles, Ureña & Lastra 2000).
+    OctreeRevelles,
+    /// Uniform grid, 3D-DDA (Amanatides & Woo 1987).
+    Grid,
 }
 
 impl AccelKind {
     pub fn name(&self) -> &'static str {
         match self {
             AccelKind::Brute => "brute",
+            AccelKind::OctreeRoot => "octree-root",
+            AccelKind::OctreeSamet => "octree-samet",
+            AccelKind::OctreeLinks => "octree-links",
+            AccelKind::OctreeRevelles => "octree-revelles",
+            AccelKind::Grid => "grid",
         }
     }
 
     /// Every method, in the order reports list them.
     pub fn all() -> &'static [AccelKind] {
-        &[AccelKind::Brute]
+        &[
+            AccelKind::Brute,
+            AccelKind::OctreeRoot,
+            AccelKind::OctreeSamet,
+            AccelKind::OctreeLinks,
+            AccelKind::OctreeRevelles,
+            AccelKind::Grid,
+        ]
     }
 }
 
@@ -97,16 +127,58 @@ impl std::str::FromStr for AccelKind {
 }
 
 /// Options of the structures' builders.
-#[derive(Clone, Debug, Default)]
-pub struct BuildOptions {}
+#[derive(Clone, Debug)]
+pub struct BuildOptions {
+    /// The octree's build rule (every octree method).
+    pub octree: OctreeOptions,
+    /// Test each object at most once per ray even when it sits in several
+    /// leaves or cells (octree and grid methods).
+    pub mailbox: bool,
+    /// The grid's cells per axis; `None` for about `grid_lambda` cells per object.
+    pub grid_resolution: Option<[u32; 3]>,
+    /// Cells per object of the grid when its resolution is not given.
+    pub grid_lambda: f64,
+}
+
+impl Default for BuildOptions {
+    fn default() -> BuildOptions {
+        BuildOptions {
+            octree: OctreeOptions::default(),
+            mailbox: DEFAULT_MAILBOX,
+            grid_resolution: None,
+            grid_lambda: grid::DEFAULT_LAMBDA,
+        }
+    }
+}
+
+/// Whether mailboxing is on by default (chosen by measurement; see the
+/// `candidates` module).
+pub const DEFAULT_MAILBOX: bool = true;
 
 /// Builds the accelerator `kind` over `scene`'s objects.
 pub fn build<'s>(
     kind: AccelKind,
     scene: &'s Scene,
-    _options: &BuildOptions,
+    options: &BuildOptions,
 ) -> Box<dyn Accelerator + 's> {
+    let objects = &scene.objects;
+    let tree = || octree::Octree::build(objects, options.octree);
+    let mailbox = options.mailbox;
     match kind {
-        AccelKind::Brute => Box::new(BruteForce::new(&scene.objects)),
+        AccelKind::Brute => Box::new(BruteForce::new(objects)),
+        AccelKind::OctreeRoot => Box::new(LeafToLeaf::new(objects, tree(), RootDescent, mailbox)),
+        AccelKind::OctreeSamet => Box::new(LeafToLeaf::new(objects, tree(), SametParent, mailbox)),
+        AccelKind::OctreeLinks => {
+            let tree = tree();
+            let links = NeighbourLinks::build(&tree);
+            Box::new(LeafToLeaf::new(objects, tree, links, mailbox))
+        }
+        AccelKind::OctreeRevelles => Box::new(Revelles::new(objects, tree(), mailbox)),
+        AccelKind::Grid => Box::new(Grid::build(
+            objects,
+            options.grid_resolution,
+            options.grid_lambda,
+            mailbox,
+        )),
     }
 }

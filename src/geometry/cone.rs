@@ -61,6 +61,26 @@ impl Cone {
         })
     }
 
+    /// Centre of the base circle.
+    pub fn base(&self) -> Vec3 {
+        self.base
+    }
+
+    /// Centre of the apex circle.
+    pub fn apex(&self) -> Vec3 {
+        self.apex
+    }
+
+    /// Radius at the base (non-negative).
+    pub fn base_radius(&self) -> f64 {
+        self.base_radius
+    }
+
+    /// Radius at the apex (non-negative).
+    pub fn apex_radius(&self) -> f64 {
+        self.apex_radius
+    }
+
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<f64> {
         let w = self.axis;

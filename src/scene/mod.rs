@@ -8,6 +8,7 @@
 //! (empty for an empty scene).
 
 mod camera;
+pub mod generate;
 pub mod nff;
 
 pub use camera::{Camera, CameraError};

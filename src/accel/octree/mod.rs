@@ -7,7 +7,22 @@
 //! Object boxes are grown by [`Octree::margin`], a length far above rounding
 //! error and far below any feature (a billionth of the scene's diagonal), so
 //! that a surface point computed within rounding of a cell face is stored on
-//! both sides; this is what makes every traversal exact. The root is the scene's box grown by the same margin.
+//! both sides; this is what makes every traversal exact. The root is the
+//! scene's box grown by the same margin ([`GrownBounds`], shared with the
+//! grid).
+//!
+//! With [`OctreeOptions::exact_overlap`] an object is further kept only in
+//! the children whose box, grown by twice the margin, its *surface* meets
+//! ([`overlap`]: Arvo's test for spheres, Sutherland–Hodgman clipping for
+//! polygons, a conservative test for cones); the extra margin absorbs the
+//! rounding of the test itself, so no cell within rounding of a surface point
+//! loses the object.
+//!
+//! Defaults, chosen by measurement (`/work/notes/issue3.md`): the render time
+//! at 256x256 with primary and shadow rays of balls-4, teapot-6, gears-4 and
+//! paper-random through `octree-links`, for `max_objects` in {1, 2, 4, 8}
+//! and `max_depth` in {6, 8, 10, 12}; the rule with the smallest summed
+//! time, normalised per scene, is the default.
 //!
 //! Layout: nodes in one vector, the root first; an interior node's eight
 //! children are contiguous, in octant order (bit 0: high x, bit 1: high y,
@@ -15,13 +30,23 @@
 //! same `f64`, so a ray's parameter at a split plane is computed identically
 //! at every level. Leaves index a shared list of object ordinals, ascending.
 //!
-//! Invariants (checked by [`Octree::validate`]): each object is in every leaf
-//! its grown box overlaps and in no other; children tile their parent; depth
-//! and parent links are consistent.
+//! Invariants (checked by [`Octree::validate`] and, with the objects,
+//! [`Octree::validate_with`]): each object is in every leaf its grown box
+//! overlaps and in no other (with exact overlap: in exactly those of them
+//! whose grown box its surface meets); children tile their parent; depth and
+//! parent links are consistent.
+//!
+//! Traversals: [`LeafToLeaf`] (ray by ray, leaf to leaf, with the root,
+//! Samet or link neighbour finders) and [`Revelles`] (top-down parametric).
 
 mod neighbours;
+pub mod overlap;
+mod revelles;
+mod traversal;
 
 pub use neighbours::{Face, NeighbourLinks};
+pub use revelles::Revelles;
+pub use traversal::{exit_face, LeafToLeaf, NeighbourFinder, RootDescent, SametParent};
 
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Ray, Vec3};
@@ -39,13 +64,60 @@ pub struct OctreeOptions {
     pub max_objects: usize,
     /// A node at this depth is a leaf (root depth 0).
     pub max_depth: u32,
+    /// Keep an object only in the cells its surface meets, not every cell
+    /// its bounding box overlaps.
+    pub exact_overlap: bool,
+}
+
+impl OctreeOptions {
+    /// The deepest tree the builder accepts; deeper cells would approach the
+    /// margin in size.
+    pub const DEPTH_LIMIT: u32 = 24;
 }
 
 impl Default for OctreeOptions {
     fn default() -> OctreeOptions {
         OctreeOptions {
-            max_objects: 4,
+            max_objects: 8,
             max_depth: 10,
+            exact_overlap: false,
+        }
+    }
+}
+
+/// The boxes every spatial subdivision of a scene shares: each object's box
+/// grown by the margin, and the root (the scene's box grown by the same).
+#[derive(Clone, Debug)]
+pub struct GrownBounds {
+    /// A billionth of the scene's diagonal: far above rounding error, far
+    /// below any feature.
+    pub margin: f64,
+    pub root: Aabb,
+    pub objects: Vec<Aabb>,
+}
+
+impl GrownBounds {
+    pub fn new(objects: &[Primitive]) -> GrownBounds {
+        let scene = objects
+            .iter()
+            .fold(Aabb::EMPTY, |b, o| b.union(&o.bounds()));
+        let margin = if scene.is_empty() {
+            1e-9
+        } else {
+            (scene.diagonal() * 1e-9).max(1e-300)
+        };
+        let root = if scene.is_empty() {
+            Aabb::new(Vec3::splat(-margin), Vec3::splat(margin))
+        } else {
+            scene.expanded(margin)
+        };
+        GrownBounds {
+            margin,
+            root,
+            objects: objects
+                .iter()
+                .map(|o| o.bounds().expanded(margin))
+                .collect(),
         }
     }
 }
@@ -91,24 +163,17 @@ pub struct Octree {
 
 impl Octree {
     /// Builds the octree of `objects` by the rule in `options`.
+    /// `options.max_depth` is clamped to [`OctreeOptions::DEPTH_LIMIT`].
     pub fn build(objects: &[Primitive], options: OctreeOptions) -> Octree {
-        let scene = objects
-            .iter()
-            .fold(Aabb::EMPTY, |b, o| b.union(&o.bounds()));
-        let margin = if scene.is_empty() {
-            1e-9
-        } else {
-            (scene.diagonal() * 1e-9).max(1e-300)
+        let options = OctreeOptions {
+            max_depth: options.max_depth.min(OctreeOptions::DEPTH_LIMIT),
+            ..options
         };
-        let object_bounds: Vec<Aabb> = objects
-            .iter()
-            .map(|o| o.bounds().expanded(margin))
-            .collect();
-        let root_box = if scene.is_empty() {
-            Aabb::new(Vec3::splat(-margin), Vec3::splat(margin))
-        } else {
-            scene.expanded(margin)
-        };
+        let GrownBounds {
+            margin,
+            root: root_box,
+            objects: object_bounds,
+        } = GrownBounds::new(objects);
         let mut tree = Octree {
             nodes: vec![Node {
                 bounds: root_box,
@@ -126,7 +191,7 @@ impl Octree {
             object_bounds,
         };
         let all: Vec<u32> = (0..objects.len() as u32).collect();
-        tree.subdivide(0, all);
+        tree.subdivide(objects, 0, all);
         tree
     }
 
@@ -143,7 +208,14 @@ impl Octree {
         Aabb::new(Vec3::new(x.0, y.0, z.0), Vec3::new(x.1, y.1, z.1))
     }
 
-    fn subdivide(&mut self, id: NodeId, objects: Vec<u32>) {
+    /// Whether object `o` belongs in a node with box `bounds` by the build rule.
+    fn belongs(&self, primitive: &Primitive, o: u32, bounds: &Aabb) -> bool {
+        self.object_bounds[o as usize].overlaps(bounds)
+            && (!self.options.exact_overlap
+                || overlap::surface_meets_box(primitive, &bounds.expanded(2.0 * self.margin)))
+    }
+
+    fn subdivide(&mut self, primitives: &[Primitive], id: NodeId, objects: Vec<u32>) {
         let node = self.nodes[id as usize];
         if objects.len() <= self.options.max_objects || node.depth as u32 >= self.options.max_depth
         {
@@ -174,9 +246,9 @@ impl Octree {
             let inside: Vec<u32> = objects
                 .iter()
                 .copied()
-                .filter(|&o| self.object_bounds[o as usize].overlaps(&bounds))
+                .filter(|&o| self.belongs(&primitives[o as usize], o, &bounds))
                 .collect();
-            self.subdivide(child, inside);
+            self.subdivide(primitives, child, inside);
         }
     }
 
@@ -285,13 +357,44 @@ impl Octree {
             "nodes_per_depth": per_depth,
             "max_objects_rule": self.options.max_objects,
             "max_depth_rule": self.options.max_depth,
+            "exact_overlap": self.options.exact_overlap,
             "bytes": self.bytes(),
         })
     }
 
     /// Checks the structural invariants; returns a description of the first
-    /// violation.
+    /// violation. Without the objects, the exact-overlap rule can only be
+    /// checked as "stored implies the grown box overlaps";
+    /// [`Octree::validate_with`] checks it fully.
     pub fn validate(&self) -> Result<(), String> {
+        self.validate_membership(|o, bounds| {
+            let overlaps = self.object_bounds[o as usize].overlaps(bounds);
+            (overlaps, !self.options.exact_overlap && overlaps)
+        })
+    }
+
+    /// [`Octree::validate`] with the full build rule: each object is stored in
+    /// exactly the leaves where [`Octree::build`]'s rule puts it.
+    pub fn validate_with(&self, objects: &[Primitive]) -> Result<(), String> {
+        if objects.len() != self.object_bounds.len() {
+            return Err(format!(
+                "{} objects given, the tree was built over {}",
+                objects.len(),
+                self.object_bounds.len()
+            ));
+        }
+        self.validate_membership(|o, bounds| {
+            let belongs = self.belongs(&objects[o as usize], o, bounds);
+            (belongs, belongs)
+        })
+    }
+
+    /// The structural checks, with `rule(object, node box)` giving
+    /// `(may be stored, must be stored)`; `may` must hold on the whole path
+    /// from the root, as the build filters level by level. Each object is
+    /// followed down the nodes it may belong to, so the cost is that of the
+    /// build, not leaves times objects.
+    fn validate_membership(&self, rule: impl Fn(u32, &Aabb) -> (bool, bool)) -> Result<(), String> {
         for (id, node) in self.nodes.iter().enumerate() {
             if id > 0 {
                 let parent = &self.nodes[node.parent as usize];
@@ -306,20 +409,46 @@ impl Octree {
                     return Err(format!("node {id}: box is not its octant of the parent"));
                 }
             }
-            if node.is_leaf() {
-                let objects = self.objects(id as NodeId);
-                if objects.windows(2).any(|w| w[0] >= w[1]) {
-                    return Err(format!("leaf {id}: objects not strictly ascending"));
+            if node.is_leaf() && self.objects(id as NodeId).windows(2).any(|w| w[0] >= w[1]) {
+                return Err(format!("leaf {id}: objects not strictly ascending"));
+            }
+        }
+        // Per leaf, the objects that may be and that must be stored, ascending.
+        let mut may: Vec<Vec<u32>> = vec![Vec::new(); self.nodes.len()];
+        let mut must: Vec<Vec<u32>> = vec![Vec::new(); self.nodes.len()];
+        let mut stack = Vec::new();
+        for o in 0..self.object_bounds.len() as u32 {
+            stack.push(0);
+            while let Some(id) = stack.pop() {
+                let node = &self.nodes[id as usize];
+                let (may_here, must_here) = rule(o, &node.bounds);
+                if !may_here {
+                    continue;
                 }
-                for (o, b) in self.object_bounds.iter().enumerate() {
-                    let overlaps = b.overlaps(&node.bounds);
-                    let stored = objects.binary_search(&(o as u32)).is_ok();
-                    if overlaps != stored {
-                        return Err(format!(
-                            "leaf {id}: object {o} overlaps={overlaps} stored={stored}"
-                        ));
+                if node.is_leaf() {
+                    may[id as usize].push(o);
+                    if must_here {
+                        must[id as usize].push(o);
                     }
+                } else {
+                    stack.extend((0..8).map(|octant| node.child(octant)));
                 }
+            }
+        }
+        for (id, node) in self.nodes.iter().enumerate() {
+            if !node.is_leaf() {
+                continue;
+            }
+            let stored = self.objects(id as NodeId);
+            if let Some(o) = stored.iter().find(|o| may[id].binary_search(o).is_err()) {
+                return Err(format!(
+                    "leaf {id}: stores object {o}, which the rule does not allow"
+                ));
+            }
+            if let Some(o) = must[id].iter().find(|o| stored.binary_search(o).is_err()) {
+                return Err(format!(
+                    "leaf {id}: misses object {o}, which the rule requires"
+                ));
             }
         }
         Ok(())
@@ -355,6 +484,7 @@ mod tests {
             OctreeOptions {
                 max_objects: 2,
                 max_depth: 8,
+                exact_overlap: false,
             },
         );
         tree.validate().unwrap();
@@ -374,6 +504,7 @@ mod tests {
             OctreeOptions {
                 max_objects: 1,
                 max_depth: 3,
+                exact_overlap: false,
             },
         );
         let c = tree.root().centre;
@@ -391,6 +522,25 @@ mod tests {
             Octree::child_along(tree.root(), &ray, t_centre * 0.999) & 1,
             0
         );
+    }
+
+    #[test]
+    fn validate_catches_a_dropped_or_extra_object() {
+        let objects = spheres(60);
+        let tree = Octree::build(&objects, OctreeOptions::default());
+        let leaf = (0..tree.nodes.len())
+            .find(|&i| tree.nodes[i].is_leaf() && tree.nodes[i].object_count > 0)
+            .unwrap();
+        let mut dropped = tree.clone();
+        dropped.nodes[leaf].object_count -= 1;
+        assert!(dropped.validate().is_err());
+        let mut extra = tree.clone();
+        let first = extra.nodes[leaf].first_object as usize;
+        extra.object_refs[first] = (0..60)
+            .find(|o| !extra.object_bounds[*o as usize].overlaps(&extra.nodes[leaf].bounds))
+            .unwrap();
+        assert!(extra.validate().is_err());
+        assert!(extra.validate_with(&objects).is_err());
     }
 
     #[test]

@@ -164,6 +164,8 @@ mod tests {
     use crate::accel::octree::OctreeOptions;
     use crate::geometry::{Primitive, Sphere};
     use crate::math::Vec3;
+    use crate::scene::generate::Generator;
+    use crate::scene::{ParseOptions, Scene};
 
     fn tree() -> Octree {
         // A cluster near one corner makes a deep, unbalanced tree.
@@ -187,15 +189,16 @@ mod tests {
             OctreeOptions {
                 max_objects: 2,
                 max_depth: 9,
+                exact_overlap: false,
             },
         )
     }
 
-    #[test]
-    fn samet_and_links_equal_root_descent_for_every_node_and_face() {
-        let tree = tree();
+    /// Samet's method and the links give Glassner's answer for every node and
+    /// face, an equal-or-larger node sharing the face plane.
+    fn check_neighbours(tree: &Octree, what: &str) {
         tree.validate().unwrap();
-        let links = NeighbourLinks::build(&tree);
+        let links = NeighbourLinks::build(tree);
         for id in 0..tree.nodes.len() as NodeId {
             for face in Face::ALL {
                 let expected = tree.neighbour_by_root_descent(id, face);
@@ -203,12 +206,12 @@ mod tests {
                 assert_eq!(
                     tree.neighbour_samet(id, face, &mut levels),
                     expected,
-                    "node {id} face {face:?}"
+                    "{what}: node {id} face {face:?}"
                 );
                 assert_eq!(
                     links.neighbour(id, face),
                     expected,
-                    "links: node {id} face {face:?}"
+                    "{what}: links: node {id} face {face:?}"
                 );
                 if let Some(n) = expected {
                     let (a, b) = (tree.node(id), tree.node(n));
@@ -223,6 +226,32 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn samet_and_links_equal_root_descent_for_every_node_and_face() {
+        check_neighbours(&tree(), "clustered spheres");
+    }
+
+    #[test]
+    fn samet_and_links_equal_root_descent_on_the_paper_and_spd_scenes() {
+        let paper_rule = OctreeOptions {
+            max_objects: 2,
+            ..OctreeOptions::default()
+        };
+        for generator in Generator::all() {
+            let scene = generator.scene(1).unwrap();
+            for options in [OctreeOptions::default(), paper_rule] {
+                let tree = Octree::build(&scene.objects, options);
+                check_neighbours(&tree, generator.name());
+            }
+        }
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/teapot-6.nff");
+        let scene = Scene::load(&path, &ParseOptions::default()).unwrap();
+        check_neighbours(
+            &Octree::build(&scene.objects, OctreeOptions::default()),
+            "teapot-6",
+        );
     }
 
     #[test]

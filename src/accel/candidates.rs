@@ -1,0 +1,114 @@
+//! Testing the candidate objects of one cell (an octree leaf or a grid
+//! cell) against a ray, shared by every spatial subdivision.
+//!
+//! The closest-hit rule that keeps subdivisions exact against brute force
+//! (Whitted 1980; the invariant of [`super`]): the best hit is kept over all
+//! cells visited so far, and each object is tested with the ray's range cut
+//! at the best `t` *nudged up one ulp*, so that an object hit at exactly the
+//! best `t` is still found and the tie goes to the lower index
+//! ([`Hit::is_before`]). A primitive's answer does not depend on `t_max`
+//! except by being filtered by it (see [`crate::geometry`]), so this gives
+//! the same `t` as brute force for every object that could win.
+//!
+//! Mailboxing (Amanatides & Woo 1987; Kirk & Arvo 1991) skips an object
+//! already tested by the same ray in an earlier cell. It lives on the stack
+//! of one ray, without atomics or globals: a small direct-mapped table of the
+//! last object ids tested ([`RecentObjects`]). Forgetting an id only costs a
+//! repeated test, which gives the same answer, so the table never changes a
+//! result. Measured (`/work/notes/issue3.md`): on the SPD scenes it saves
+//! about a third of the tests and is faster, so it is on by default.
+
+use super::Hit;
+use crate::geometry::Primitive;
+use crate::math::Ray;
+use crate::stats::RayCounters;
+
+/// Remembers which objects a ray has already been tested against.
+pub(crate) trait Mailbox {
+    /// Whether `object` was tested before; records it as tested.
+    fn seen(&mut self, object: u32) -> bool;
+}
+
+/// No mailbox: every stored reference is tested.
+pub(crate) struct NoMailbox;
+
+impl Mailbox for NoMailbox {
+    #[inline]
+    fn seen(&mut self, _object: u32) -> bool {
+        false
+    }
+}
+
+/// Slots of [`RecentObjects`], a power of two.
+const RECENT_SLOTS: usize = 64;
+
+/// A direct-mapped table of recently tested object ids, one slot per
+/// `id mod RECENT_SLOTS`.
+pub(crate) struct RecentObjects {
+    slots: [u32; RECENT_SLOTS],
+}
+
+impl RecentObjects {
+    #[inline]
+    pub(crate) fn new() -> RecentObjects {
+        RecentObjects {
+            slots: [u32::MAX; RECENT_SLOTS],
+        }
+    }
+}
+
+impl Mailbox for RecentObjects {
+    #[inline]
+    fn seen(&mut self, object: u32) -> bool {
+        let slot = &mut self.slots[object as usize % RECENT_SLOTS];
+        let seen = *slot == object;
+        *slot = object;
+        seen
+    }
+}
+
+/// Folds the hits of `ids` into `best`, counting the tests.
+#[inline]
+pub(crate) fn closest<M: Mailbox>(
+    objects: &[Primitive],
+    ids: &[u32],
+    ray: &Ray,
+    best: &mut Option<Hit>,
+    mailbox: &mut M,
+    counters: &mut RayCounters,
+) {
+    let mut cut = *ray;
+    if let Some(b) = best {
+        cut.t_max = b.t.next_up();
+    }
+    for &id in ids {
+        if mailbox.seen(id) {
+            continue;
+        }
+        counters.intersection_tests += 1;
+        if let Some(t) = objects[id as usize].intersect(&cut) {
+            let hit = Hit { t, object: id };
+            if best.is_none_or(|b| hit.is_before(&b)) {
+                *best = Some(hit);
+                cut.t_max = t.next_up();
+            }
+        }
+    }
+}
+
+/// Whether any of `ids` is hit in the ray's range, counting the tests.
+#[inline]
+pub(crate) fn any<M: Mailbox>(
+    objects: &[Primitive],
+    ids: &[u32],
+    ray: &Ray,
+    mailbox: &mut M,
+    counters: &mut RayCounters,
+) -> bool {
+    ids.iter().any(|&id| {
+        !mailbox.seen(id) && {
+            counters.intersection_tests += 1;
+            objects[id as usize].intersect(ray).is_some()
+        }
+    })
+}
