@@ -80,6 +80,7 @@ fn load(name: &str) -> Scene {
 const TREE: OctreeOptions = OctreeOptions {
     max_objects: 8,
     max_depth: 8,
+    exact_overlap: false,
 };
 
 fn defaults() -> (OctreeOptions, BeamOptions) {
@@ -176,7 +177,7 @@ proptest! {
         let from = if eye_inside { rng.point(3.0) } else { rng.point(3.0).normalize() * 14.0 };
         let v = view(from, rng.point(2.0), rng.point(1.0) + Vec3::new(0.0, 0.0, 0.01), angle);
         prop_assume!(Camera::from_view(&v).is_ok());
-        let tree = OctreeOptions { max_objects, max_depth: 8 };
+        let tree = OctreeOptions { max_objects, max_depth: 8, exact_overlap: seed % 3 == 0 };
         let beam = BeamOptions {
             threshold,
             neighbours: if seed % 2 == 0 { BeamNeighbours::Samet } else { BeamNeighbours::Links },
