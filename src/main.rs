@@ -4,7 +4,8 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use octobeam::accel::grid::MAX_CELLS;
 use octobeam::accel::octree::OctreeOptions;
-use octobeam::accel::{self, AccelKind, BuildOptions, InsertionOrder};
+use octobeam::accel::{self, AccelKind, BuildOptions, InsertionOrder, Secondary};
+use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::generate::{Generator, DEFAULT_SEED};
 use octobeam::scene::{Camera, ParseOptions, Scene};
@@ -101,6 +102,16 @@ struct BuildArgs {
     /// Bins per axis of the bvh-sah build.
     #[arg(long, default_value_t = BuildOptions::default().sah_bins, value_parser = clap::value_parser!(u32).range(2..=32))]
     sah_bins: u32,
+    /// Beam: below this many unfinished samples a beam hands its rays over
+    /// to ray-by-ray tracing.
+    #[arg(long, default_value_t = BeamOptions::default().threshold)]
+    beam_threshold: usize,
+    /// Beam: how beams find the neighbour across a face.
+    #[arg(long, value_enum, default_value_t = BeamOptions::default().neighbours)]
+    beam_neighbours: BeamNeighbours,
+    /// Beam: the ray-by-ray octree method for secondary and handed-over rays.
+    #[arg(long, value_enum, default_value_t = BuildOptions::default().secondary)]
+    secondary: Secondary,
 }
 
 /// `--insertion-order` values.
@@ -131,6 +142,12 @@ impl BuildArgs {
             grid_lambda: self.grid_lambda,
             insertion_order,
             sah_bins: self.sah_bins,
+            beam: BeamOptions {
+                threshold: self.beam_threshold,
+                neighbours: self.beam_neighbours,
+                ..BeamOptions::default()
+            },
+            secondary: self.secondary,
         }
     }
 }
@@ -383,7 +400,9 @@ fn run_render(args: RenderArgs) -> CliResult {
     let (output, build_seconds, structure) = pool
         .install(|| -> Result<_, Box<dyn Error + Send + Sync>> {
             let start = Instant::now();
-            let accel = accel::build(args.accel.accel, &scene, &args.accel.build.options());
+            let mut options = args.accel.build.options();
+            options.beam.time_phases = args.stats;
+            let accel = accel::build(args.accel.accel, &scene, &options);
             let build_seconds = start.elapsed().as_secs_f64();
             let tiles = grid.tiles(settings.tile_pixels).len() as u64;
             let progress = Progress::new(2 * tiles, "rendering");
@@ -416,6 +435,7 @@ fn run_render(args: RenderArgs) -> CliResult {
             "shadow_blocked": s.shadow_blocked,
             "intersection_tests": s.intersection_tests(),
             "counters": s,
+            "beam_phase_shares": s.beam.phase_shares().iter().map(|&(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
             "structure": structure,
             "seconds": {
                 "parse": parse_seconds,

@@ -66,6 +66,34 @@ pub struct BeamCounters {
     pub intersection_nanos: u64,
     /// Time spent tracing handed-off rays, in nanoseconds.
     pub handoff_nanos: u64,
+    /// Time spent in the beam tracer in all, in nanoseconds (summed over
+    /// threads, like the phases).
+    pub total_nanos: u64,
+}
+
+impl BeamCounters {
+    /// Shares of the beam tracer's time: enumeration, intersection, hand-off
+    /// and the rest (beam traversal: clipping and neighbour finding); zeros
+    /// when phases were not timed.
+    pub fn phase_shares(&self) -> [(&'static str, f64); 4] {
+        let total = self.total_nanos.max(1) as f64;
+        let share = |n: u64| {
+            if self.total_nanos == 0 {
+                0.0
+            } else {
+                n as f64 / total
+            }
+        };
+        let rest = self
+            .total_nanos
+            .saturating_sub(self.enumeration_nanos + self.intersection_nanos + self.handoff_nanos);
+        [
+            ("enumeration", share(self.enumeration_nanos)),
+            ("intersection", share(self.intersection_nanos)),
+            ("handoff", share(self.handoff_nanos)),
+            ("beam_traversal", share(rest)),
+        ]
+    }
 }
 
 impl AddAssign for BeamCounters {
@@ -80,6 +108,7 @@ impl AddAssign for BeamCounters {
         self.enumeration_nanos += o.enumeration_nanos;
         self.intersection_nanos += o.intersection_nanos;
         self.handoff_nanos += o.handoff_nanos;
+        self.total_nanos += o.total_nanos;
     }
 }
 

@@ -6,13 +6,13 @@
 //! thresholds 0, 1 and huge, and one or several threads.
 
 use octobeam::accel::octree::{Octree, OctreeOptions};
-use octobeam::accel::{self, AccelKind, Hit};
-use octobeam::beam::{BeamNeighbours, BeamOptions, BeamTracer, Restart};
+use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Hit, Secondary};
+use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::hits::pixel_hits;
 use octobeam::math::Vec3;
 use octobeam::render::sampling::SampleGrid;
 use octobeam::scene::{nff, Camera, ParseOptions, Scene, View};
-use octobeam::visibility::RayByRay;
+use octobeam::visibility::{PrimaryVisibility, RayByRay};
 use proptest::prelude::*;
 
 struct Case {
@@ -43,6 +43,28 @@ fn bits(hits: &[Option<Hit>]) -> Vec<Option<(u32, u64)>> {
         .collect()
 }
 
+/// The beam method as `--accel beam` builds it.
+fn beam_method<'s>(
+    scene: &'s Scene,
+    octree: OctreeOptions,
+    beam: BeamOptions,
+    secondary: Secondary,
+) -> Box<dyn Accelerator + 's> {
+    let options = BuildOptions {
+        octree,
+        beam,
+        secondary,
+        ..BuildOptions::default()
+    };
+    accel::build(AccelKind::Beam, scene, &options)
+}
+
+fn primary(method: &dyn Accelerator) -> &dyn PrimaryVisibility {
+    method
+        .primary_visibility()
+        .expect("the beam method has its own primary stage")
+}
+
 /// Asserts the beam tracer's first hits equal brute force's for `view`.
 fn assert_beam_exact(
     scene: &Scene,
@@ -55,10 +77,13 @@ fn assert_beam_exact(
     let brute = accel::build(AccelKind::Brute, scene, &Default::default());
     let g = grid(view, case);
     let expected = bits(&pixel_hits(&g, &RayByRay { accel: &*brute }));
-    let tree = Octree::build(&scene.objects, tree_options);
-    let restart = Restart(&*brute);
-    let tracer = BeamTracer::new(&scene.objects, &tree, &restart, beam);
-    let got = bits(&pixel_hits(&g, &tracer));
+    let secondary = [
+        Secondary::OctreeLinks,
+        Secondary::OctreeSamet,
+        Secondary::OctreeRoot,
+    ][beam.threshold % 3];
+    let tracer = beam_method(scene, tree_options, beam, secondary);
+    let got = bits(&pixel_hits(&g, primary(&*tracer)));
     let w = g.lattice_width() as usize;
     for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
         assert_eq!(
@@ -352,9 +377,7 @@ fn every_spd_scene_at_several_resolutions_and_sampling_patterns() {
 fn same_hits_for_any_thread_count() {
     let scene = load("balls-4");
     let brute = accel::build(AccelKind::Brute, &scene, &Default::default());
-    let tree = Octree::build(&scene.objects, TREE);
-    let restart = Restart(&*brute);
-    let tracer = BeamTracer::new(&scene.objects, &tree, &restart, BeamOptions::default());
+    let tracer = beam_method(&scene, TREE, BeamOptions::default(), Secondary::OctreeLinks);
     let case = Case {
         width: 48,
         height: 40,
@@ -369,7 +392,7 @@ fn same_hits_for_any_thread_count() {
                 .num_threads(n)
                 .build()
                 .unwrap();
-            bits(&pool.install(|| pixel_hits(&g, &tracer)))
+            bits(&pool.install(|| pixel_hits(&g, primary(&*tracer))))
         })
         .collect();
     assert!(

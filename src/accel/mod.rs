@@ -17,6 +17,7 @@ pub use brute::BruteForce;
 pub use bvh::{BvhReport, GoldsmithSalmonBvh, InsertionOrder, SahBvh};
 pub use grid::Grid;
 
+use crate::beam::{BeamOptions, BeamTracer, OctreeWalk};
 use crate::math::Ray;
 use crate::scene::Scene;
 use crate::stats::RayCounters;
@@ -90,6 +91,20 @@ pub enum AccelKind {
     /// Binary bounding-box hierarchy by the binned surface area heuristic
     /// (Wald 2007), traversed front to back.
     BvhSah,
+    /// Primary rays in beams through the octree (the paper's "T.Haces");
+    /// other rays leaf to leaf through the same octree (`--secondary`).
+    Beam,
+}
+
+/// The ray-by-ray octree method of the beam tracer's secondary rays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Secondary {
+    #[value(name = "octree-links")]
+    OctreeLinks,
+    #[value(name = "octree-samet")]
+    OctreeSamet,
+    #[value(name = "octree-root")]
+    OctreeRoot,
 }
 
 impl AccelKind {
@@ -103,6 +118,7 @@ impl AccelKind {
             AccelKind::Grid => "grid",
             AccelKind::BvhGs => "bvh-gs",
             AccelKind::BvhSah => "bvh-sah",
+            AccelKind::Beam => "beam",
         }
     }
 
@@ -117,6 +133,7 @@ impl AccelKind {
             AccelKind::Grid,
             AccelKind::BvhGs,
             AccelKind::BvhSah,
+            AccelKind::Beam,
         ]
     }
 }
@@ -163,6 +180,10 @@ pub struct BuildOptions {
     pub insertion_order: InsertionOrder,
     /// Bins per axis of the `bvh-sah` build (clamped to 2..=32).
     pub sah_bins: u32,
+    /// The beam tracer's options.
+    pub beam: BeamOptions,
+    /// How the beam tracer traces secondary and handed-over rays.
+    pub secondary: Secondary,
 }
 
 impl Default for BuildOptions {
@@ -174,6 +195,8 @@ impl Default for BuildOptions {
             grid_lambda: grid::DEFAULT_LAMBDA,
             insertion_order: InsertionOrder::Shuffled { seed: 1 },
             sah_bins: 16,
+            beam: BeamOptions::default(),
+            secondary: Secondary::OctreeLinks,
         }
     }
 }
@@ -209,5 +232,21 @@ pub fn build<'s>(
         )),
         AccelKind::BvhGs => Box::new(GoldsmithSalmonBvh::new(objects, options.insertion_order)),
         AccelKind::BvhSah => Box::new(SahBvh::new(objects, options.sah_bins)),
+        AccelKind::Beam => {
+            let tree = tree();
+            let walk: Box<dyn OctreeWalk + 's> = match options.secondary {
+                Secondary::OctreeLinks => {
+                    let links = NeighbourLinks::build(&tree);
+                    Box::new(LeafToLeaf::new(objects, tree, links, mailbox))
+                }
+                Secondary::OctreeSamet => {
+                    Box::new(LeafToLeaf::new(objects, tree, SametParent, mailbox))
+                }
+                Secondary::OctreeRoot => {
+                    Box::new(LeafToLeaf::new(objects, tree, RootDescent, mailbox))
+                }
+            };
+            Box::new(BeamTracer::new(objects, walk, options.beam))
+        }
     }
 }

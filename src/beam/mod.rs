@@ -37,7 +37,9 @@ pub mod convex;
 pub mod footprint;
 pub mod scan;
 
-use crate::accel::octree::{Face, NeighbourLinks, NodeId, Octree, NO_NODE};
+use crate::accel::octree::{
+    exit_face, Face, LeafToLeaf, NeighbourFinder, NeighbourLinks, NodeId, Octree, NO_NODE,
+};
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Ray, Vec3};
@@ -98,11 +100,13 @@ struct Beam {
     id: u32,
 }
 
-/// Ray-by-ray tracing of the rays a beam hands over, from where the beam
-/// leaves them.
-pub trait Continuation: Sync {
+/// The ray-by-ray octree traversal behind a beam tracer: it answers
+/// secondary rays and finishes the primary rays a beam hands over, from
+/// where the beam leaves them.
+pub trait OctreeWalk: Accelerator {
+    fn tree(&self) -> &Octree;
     /// The earlier of `best` and the ray's hits in the leaves from `leaf`
-    /// on, `leaf` included, by ray-by-ray traversal.
+    /// on, `leaf` included.
     fn trace_from(
         &self,
         leaf: NodeId,
@@ -120,20 +124,26 @@ pub trait Continuation: Sync {
     ) -> Option<Hit>;
 }
 
-/// A continuation that traces the whole ray again with any exact
-/// accelerator, ignoring where the beam left it (for tests and as a
-/// reference).
-pub struct Restart<'a>(pub &'a dyn Accelerator);
+impl<F: NeighbourFinder> OctreeWalk for LeafToLeaf<'_, F> {
+    fn tree(&self) -> &Octree {
+        LeafToLeaf::tree(self)
+    }
 
-impl Continuation for Restart<'_> {
     fn trace_from(
         &self,
-        _leaf: NodeId,
+        leaf: NodeId,
         ray: &Ray,
         best: Option<Hit>,
         counters: &mut RayCounters,
     ) -> Option<Hit> {
-        Hit::earliest(best, self.0.intersect(ray, counters))
+        let t_enter = self
+            .tree()
+            .node(leaf)
+            .bounds
+            .slab_unclipped(ray)
+            .0
+            .max(ray.t_min);
+        LeafToLeaf::trace_from(self, leaf, t_enter, ray, best, counters)
     }
 
     fn trace_after(
@@ -143,17 +153,28 @@ impl Continuation for Restart<'_> {
         best: Option<Hit>,
         counters: &mut RayCounters,
     ) -> Option<Hit> {
-        self.trace_from(leaf, ray, best, counters)
+        let tree = self.tree();
+        let Some((t_exit, face)) = exit_face(&tree.node(leaf).bounds, ray) else {
+            return best;
+        };
+        counters.neighbour_lookups += 1;
+        match self
+            .finder()
+            .next_leaf(tree, leaf, face, ray, t_exit, counters)
+        {
+            Some(next) => LeafToLeaf::trace_from(self, next, t_exit, ray, best, counters),
+            None => best,
+        }
     }
 }
 
-/// Primary visibility by beams through an octree.
+/// Primary visibility by beams through an octree; secondary rays, and the
+/// primary rays handed over, go ray by ray through `walk` on the same octree.
 pub struct BeamTracer<'a> {
     objects: &'a [Primitive],
-    tree: &'a Octree,
+    walk: Box<dyn OctreeWalk + 'a>,
+    /// Links for the beams' own neighbour finding, when they use links.
     links: Option<NeighbourLinks>,
-    /// Finishes the rays handed over below the threshold.
-    individual: &'a dyn Continuation,
     options: BeamOptions,
     /// Every object's screen rectangle for the camera it was made for.
     rectangles: OnceLock<(Camera, Vec<ScreenRectangle>)>,
@@ -241,24 +262,25 @@ fn bounding_box(points: impl Iterator<Item = Point>) -> (Point, Point) {
 }
 
 impl<'a> BeamTracer<'a> {
-    /// A beam tracer over `tree` (built over `objects`), handing rays over to
-    /// `individual`, which must be exact over the same objects.
+    /// A beam tracer over the octree of `walk` (built over `objects`).
     pub fn new(
         objects: &'a [Primitive],
-        tree: &'a Octree,
-        individual: &'a dyn Continuation,
+        walk: Box<dyn OctreeWalk + 'a>,
         options: BeamOptions,
     ) -> BeamTracer<'a> {
-        let links =
-            (options.neighbours == BeamNeighbours::Links).then(|| NeighbourLinks::build(tree));
+        let links = (options.neighbours == BeamNeighbours::Links)
+            .then(|| NeighbourLinks::build(walk.tree()));
         BeamTracer {
             objects,
-            tree,
+            walk,
             links,
-            individual,
             options,
             rectangles: OnceLock::new(),
         }
+    }
+
+    fn tree(&self) -> &Octree {
+        self.walk.tree()
     }
 
     /// The screen rectangles of all objects for `camera`, made once for the
@@ -266,7 +288,7 @@ impl<'a> BeamTracer<'a> {
     fn rectangles_for(&self, camera: &Camera) -> Option<&[ScreenRectangle]> {
         let (made_for, rects) = self.rectangles.get_or_init(|| {
             let rects = self
-                .tree
+                .tree()
                 .object_bounds
                 .iter()
                 .map(|b| screen_rectangle(camera, b))
@@ -282,7 +304,7 @@ impl<'a> BeamTracer<'a> {
         match &self.links {
             Some(links) => links.neighbour(leaf, face),
             None => self
-                .tree
+                .tree()
                 .neighbour_samet(leaf, face, &mut stats.primary.levels_climbed),
         }
     }
@@ -335,7 +357,7 @@ impl<'a> BeamTracer<'a> {
         polygon: ConvexPolygon,
         samples: &Samples,
     ) {
-        let n = self.tree.node(node);
+        let n = self.tree().node(node);
         if n.is_leaf() {
             self.push(t, node, polygon, samples);
             return;
@@ -344,7 +366,7 @@ impl<'a> BeamTracer<'a> {
         let mut pieces = 0;
         for octant in (0..8).filter(|&o| (o & axis_bit != 0) == face.positive()) {
             let child = n.child(octant);
-            let bounds = self.tree.node(child).bounds;
+            let bounds = self.tree().node(child).bounds;
             let piece =
                 Footprint::new(&t.grid.camera, &bounds, face, sign).clip_to_rectangle(&polygon);
             if !piece.is_empty() {
@@ -361,9 +383,9 @@ impl<'a> BeamTracer<'a> {
         let (x0, y0) = camera.lattice_point(tile.a0 as f64, tile.b0 as f64, k);
         let (x1, y1) = camera.lattice_point(tile.a1 as f64, tile.b1 as f64, k);
         let screen = ConvexPolygon::rectangle(x0, y1, x1, y0);
-        let root = self.tree.root();
+        let root = self.tree().root();
         if root.bounds.contains(camera.eye) {
-            let leaf = self.tree.leaf_at_point(camera.eye);
+            let leaf = self.tree().leaf_at_point(camera.eye);
             self.push(t, leaf, screen, &Samples::All);
             return;
         }
@@ -417,10 +439,10 @@ impl<'a> BeamTracer<'a> {
         // Each object is tested only by the samples inside its box's screen
         // rectangle: a ray outside it cannot meet the box.
         let rects = self.rectangles_for(&t.grid.camera);
-        for &o in self.tree.objects(beam.leaf) {
+        for &o in self.tree().objects(beam.leaf) {
             let rect = match rects {
                 Some(rects) => rects[o as usize],
-                None => screen_rectangle(&t.grid.camera, &self.tree.object_bounds[o as usize]),
+                None => screen_rectangle(&t.grid.camera, &self.tree().object_bounds[o as usize]),
             };
             let object = &self.objects[o as usize];
             for &s in &fresh {
@@ -441,7 +463,7 @@ impl<'a> BeamTracer<'a> {
                 }
             }
         }
-        let bounds = self.tree.node(beam.leaf).bounds;
+        let bounds = self.tree().node(beam.leaf).bounds;
         found.retain(|&slot| {
             let s = slot as usize;
             match t.best[s] {
@@ -486,9 +508,9 @@ impl<'a> BeamTracer<'a> {
             let counters = &mut t.stats.primary;
             let before = counters.intersection_tests + counters.traversal_steps;
             t.best[s] = if tested {
-                self.individual.trace_after(leaf, &ray, t.best[s], counters)
+                self.walk.trace_after(leaf, &ray, t.best[s], counters)
             } else {
-                self.individual.trace_from(leaf, &ray, t.best[s], counters)
+                self.walk.trace_from(leaf, &ray, t.best[s], counters)
             };
             let cost = counters.intersection_tests + counters.traversal_steps - before;
             t.trace(s, cost, id);
@@ -550,6 +572,33 @@ fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
     ScreenRectangle { min, max }
 }
 
+impl Accelerator for BeamTracer<'_> {
+    fn intersect(&self, ray: &Ray, counters: &mut RayCounters) -> Option<Hit> {
+        self.walk.intersect(ray, counters)
+    }
+
+    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
+        self.walk.occluded(ray, counters)
+    }
+
+    fn structure(&self) -> serde_json::Value {
+        let mut report = self.walk.structure();
+        if let Some(map) = report.as_object_mut() {
+            map.insert("beam_threshold".into(), self.options.threshold.into());
+            let neighbours = match self.options.neighbours {
+                BeamNeighbours::Samet => "samet",
+                BeamNeighbours::Links => "links",
+            };
+            map.insert("beam_neighbours".into(), neighbours.into());
+        }
+        report
+    }
+
+    fn primary_visibility(&self) -> Option<&dyn PrimaryVisibility> {
+        Some(self)
+    }
+}
+
 impl PrimaryVisibility for BeamTracer<'_> {
     fn first_hits(
         &self,
@@ -559,6 +608,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
         stats: &mut TraceStats,
         traces: Option<&mut [SampleTrace]>,
     ) {
+        let timer = self.options.time_phases.then(Instant::now);
         let n = tile.len();
         let (x0, y0) = grid
             .camera
@@ -583,7 +633,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
             t.stats.beam.leaves_visited += 1;
             t.stats.primary.leaves_visited += 1;
             t.stats.primary.traversal_steps += 1;
-            let node = *self.tree.node(beam.leaf);
+            let node = *self.tree().node(beam.leaf);
             let (leaf, polygon, id) = (beam.leaf, beam.polygon, beam.id);
             let samples = if node.object_count > 0 {
                 let unfinished = self.test_samples(&mut t, beam);
@@ -613,5 +663,6 @@ impl PrimaryVisibility for BeamTracer<'_> {
             }
         }
         hits.copy_from_slice(&t.best);
+        stop_timer(timer, &mut t.stats.beam.total_nanos);
     }
 }
