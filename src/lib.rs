@@ -15,6 +15,7 @@
 //! - [`render`]: Whitted shading, sampling, tiles, image output.
 //! - [`hits`]: the first-hit dump for cross-checking renderers.
 //! - [`stats`]: per-thread counters.
+//! - [`bench`]: the paper's experiments: the matrix, its tables and plots.
 //!
 //! ```
 //! use octobeam::{accel, render, scene::Scene, visibility::RayByRay};
@@ -30,6 +31,7 @@
 
 pub mod accel;
 pub mod beam;
+pub mod bench;
 pub mod geometry;
 pub mod hits;
 pub mod math;

@@ -6,8 +6,10 @@ use octobeam::accel::grid::MAX_CELLS;
 use octobeam::accel::octree::OctreeOptions;
 use octobeam::accel::{self, AccelKind, BuildOptions, InsertionOrder, Secondary};
 use octobeam::beam::{BeamNeighbours, BeamOptions};
+use octobeam::bench::{self, Bench, BenchConfig, BenchProgress, Provenance};
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::generate::{Generator, DEFAULT_SEED};
+use octobeam::scene::nff::MAX_RESOLUTION;
 use octobeam::scene::{Camera, ParseOptions, Scene};
 use octobeam::visibility::{primary_of, RayByRay};
 use serde_json::json;
@@ -41,6 +43,9 @@ enum Command {
     Stats(StatsArgs),
     /// Write one of the paper's generated scenes as NFF.
     Gen(GenArgs),
+    /// Run the paper's experiments (or another matrix of scenes, methods,
+    /// resolutions and samples per pixel); write tables and SVG plots.
+    Bench(BenchArgs),
 }
 
 #[derive(Args)]
@@ -72,9 +77,10 @@ struct AccelArgs {
 /// Options of the accelerators' builders.
 #[derive(Args)]
 struct BuildArgs {
-    /// Octree: a node with at most this many objects becomes a leaf.
-    #[arg(long, default_value_t = OctreeOptions::default().max_objects)]
-    max_objects: usize,
+    /// Octree: a node with at most this many objects becomes a leaf
+    /// [default: 8; bench: 2, the paper's rule, on the paper's scenes].
+    #[arg(long)]
+    max_objects: Option<usize>,
     /// Octree: a node at this depth becomes a leaf (root depth 0).
     #[arg(long, default_value_t = OctreeOptions::default().max_depth,
           value_parser = clap::value_parser!(u32).range(0..=OctreeOptions::DEPTH_LIMIT as i64))]
@@ -133,7 +139,9 @@ impl BuildArgs {
         };
         BuildOptions {
             octree: OctreeOptions {
-                max_objects: self.max_objects,
+                max_objects: self
+                    .max_objects
+                    .unwrap_or(OctreeOptions::default().max_objects),
                 max_depth: self.octree_max_depth,
                 exact_overlap: self.exact_overlap,
             },
@@ -188,8 +196,9 @@ fn parse_lambda(s: &str) -> Result<f64, String> {
 
 #[derive(Args)]
 struct RenderArgs {
-    /// NFF scene file, or a generated scene (paper-random, paper-cluster,
-    /// optionally NAME:SEED); omitted, the built-in default scene.
+    /// NFF scene file, a generated scene (paper-random, paper-cluster,
+    /// optionally NAME:SEED) or an SPD name (teapot-6 for
+    /// scenes/teapot-6.nff); omitted, the built-in default scene.
     scene: Option<PathBuf>,
     /// Output image: PNG, or PPM when the name ends in .ppm.
     #[arg(short, long, default_value = "octobeam.png")]
@@ -229,7 +238,8 @@ struct RenderArgs {
 
 #[derive(Args)]
 struct HitsArgs {
-    /// NFF scene file, or a generated scene (NAME or NAME:SEED).
+    /// NFF scene file, a generated scene (NAME or NAME:SEED) or an SPD name
+    /// (teapot-6 for scenes/teapot-6.nff).
     scene: PathBuf,
     /// Output file of the dump (required unless --summary).
     #[arg(short, long, required_unless_present = "summary")]
@@ -247,7 +257,8 @@ struct HitsArgs {
 
 #[derive(Args)]
 struct StatsArgs {
-    /// NFF scene file, or a generated scene (NAME or NAME:SEED).
+    /// NFF scene file, a generated scene (NAME or NAME:SEED) or an SPD name
+    /// (teapot-6 for scenes/teapot-6.nff).
     scene: PathBuf,
     #[command(flatten)]
     accel: AccelArgs,
@@ -257,7 +268,8 @@ struct StatsArgs {
 
 #[derive(Args)]
 struct InfoArgs {
-    /// NFF scene file, or a generated scene (NAME or NAME:SEED).
+    /// NFF scene file, a generated scene (NAME or NAME:SEED) or an SPD name
+    /// (teapot-6 for scenes/teapot-6.nff).
     scene: PathBuf,
     #[command(flatten)]
     scene_args: SceneArgs,
@@ -276,12 +288,85 @@ struct GenArgs {
     output: Option<PathBuf>,
 }
 
+#[derive(Args)]
+struct BenchArgs {
+    /// Scenes, comma-separated: generated (paper-random, paper-cluster,
+    /// NAME:SEED), SPD names (teapot-6 for scenes/teapot-6.nff) or NFF files
+    /// [default: paper-random,paper-cluster].
+    #[arg(long, value_delimiter = ',', value_name = "SCENE,...")]
+    scenes: Option<Vec<String>>,
+    /// Methods, comma-separated [default: all; with --quick the paper's
+    /// four: bvh-gs, octree-samet, octree-links, beam].
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "METHOD,...")]
+    accels: Option<Vec<AccelKind>>,
+    /// Resolutions, comma-separated [default: the paper's 320x200,
+    /// 640x480, 800x600, 1024x768, 1280x1024; with --quick the first two].
+    #[arg(long, value_delimiter = ',', value_name = "WxH,...", value_parser = parse_resolution)]
+    resolutions: Option<Vec<(u32, u32)>>,
+    /// Samples per pixel, comma-separated square numbers [default: 1].
+    #[arg(long, value_delimiter = ',', value_name = "N,...", value_parser = parse_spp)]
+    spp: Option<Vec<u32>>,
+    /// Worker threads (one by default, for fair timing).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    threads: u32,
+    /// Timed runs of each cell; the tables keep median, min and max
+    /// [default: 5; with --quick 1].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    repeats: Option<u32>,
+    /// Directory of the results (created if missing).
+    #[arg(long, default_value = "bench-out")]
+    out: PathBuf,
+    /// A small matrix for smoke tests (options given still apply).
+    #[arg(long)]
+    quick: bool,
+    /// No progress display and no summary.
+    #[arg(long)]
+    quiet: bool,
+    /// Time primary visibility alone, without shading.
+    #[arg(long)]
+    primary_only: bool,
+    /// Skip brute force where objects x primary rays exceeds this.
+    #[arg(long, default_value_t = bench::DEFAULT_BRUTE_LIMIT, value_parser = parse_positive)]
+    brute_limit: f64,
+    /// Longest chain of rays, primary ray included.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    max_depth: u32,
+    /// Screen tile side in pixels.
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
+    tile: u32,
+    #[command(flatten)]
+    build: BuildArgs,
+    #[command(flatten)]
+    scene_args: SceneArgs,
+}
+
+fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
+    let side = |t: &str| {
+        t.parse::<u32>()
+            .ok()
+            .filter(|&n| n > 0 && n as u64 <= MAX_RESOLUTION)
+    };
+    s.split_once('x')
+        .and_then(|(w, h)| Some((side(w)?, side(h)?)))
+        .ok_or_else(|| {
+            format!(
+                "expected WIDTHxHEIGHT with sides from 1 to {MAX_RESOLUTION} pixels, found '{s}'"
+            )
+        })
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .ok_or_else(|| format!("expected a positive number, found '{s}'"))
+}
+
 fn parse_spp(s: &str) -> Result<u32, String> {
     let n: u32 = s
         .parse()
         .map_err(|_| format!("expected a square number, found '{s}'"))?;
-    let k = (n as f64).sqrt().round() as u32;
-    if n == 0 || k * k != n {
+    if !bench::is_square(n) {
         return Err(format!(
             "expected a square number of samples (1, 4, 9, 16, ...), found {n}"
         ));
@@ -297,6 +382,7 @@ fn main() -> ExitCode {
         Command::Info(args) => run_info(args),
         Command::Stats(args) => run_stats(args),
         Command::Gen(args) => run_gen(args),
+        Command::Bench(args) => run_bench(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -309,26 +395,29 @@ fn main() -> ExitCode {
 
 type CliResult = Result<(), Box<dyn Error>>;
 
-/// Loads a scene file, a generated scene (a generator's name, optionally
-/// `NAME:SEED`, takes precedence over a file of that name; write `./NAME`
-/// for the file) or the default scene, printing lenient-mode warnings.
-fn load_scene(path: Option<&Path>, args: &SceneArgs) -> Result<Scene, Box<dyn Error>> {
-    let options = ParseOptions {
-        lenient: args.lenient,
+impl SceneArgs {
+    fn parse_options(&self) -> ParseOptions {
+        ParseOptions {
+            lenient: self.lenient,
+        }
+    }
+}
+
+/// Opens a scene by name ([`Scene::open`]) or, without one, the default
+/// scene, printing lenient-mode warnings.
+fn load_scene(spec: Option<&Path>, args: &SceneArgs) -> Result<Scene, Box<dyn Error>> {
+    let scene = match spec {
+        Some(spec) => Scene::open(spec, &args.parse_options())?,
+        None => Scene::default_scene(),
     };
-    let generated = match path.and_then(|p| p.to_str()) {
-        Some(spec) => Generator::parse_spec(spec)?,
-        None => None,
-    };
-    let scene = match (generated, path) {
-        (Some((generator, seed)), _) => generator.scene(seed)?,
-        (None, Some(path)) => Scene::load(path, &options)?,
-        (None, None) => Scene::default_scene(),
-    };
+    print_warnings(&scene);
+    Ok(scene)
+}
+
+fn print_warnings(scene: &Scene) {
     for warning in &scene.warnings {
         eprintln!("{warning}");
     }
-    Ok(scene)
 }
 
 fn resolution(scene: &Scene, args: &ResolutionArgs) -> (u32, u32) {
@@ -353,11 +442,10 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(units: u64, what: &str) -> Progress {
+    /// A bar of `units` with an indicatif `template`.
+    fn new(units: u64, template: &str, what: &str) -> Progress {
         let bar = ProgressBar::with_draw_target(Some(units), ProgressDrawTarget::hidden());
-        if let Ok(style) =
-            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} tiles, {eta} left")
-        {
+        if let Ok(style) = ProgressStyle::with_template(template) {
             bar.set_style(style.progress_chars("=> "));
         }
         bar.set_message(what.to_string());
@@ -368,8 +456,8 @@ impl Progress {
         }
     }
 
-    fn tick(&self) {
-        self.bar.inc(1);
+    fn advance(&self, units: u64) {
+        self.bar.inc(units);
         if !self.shown.load(Ordering::Relaxed)
             && self.start.elapsed().as_secs_f64() > 1.0
             && std::io::stderr().is_terminal()
@@ -405,10 +493,15 @@ fn run_render(args: RenderArgs) -> CliResult {
             let accel = accel::build(args.accel.accel, &scene, &options);
             let build_seconds = start.elapsed().as_secs_f64();
             let tiles = grid.tiles(settings.tile_pixels).len() as u64;
-            let progress = Progress::new(2 * tiles, "rendering");
+            let progress = Progress::new(
+                2 * tiles,
+                "{msg} [{bar:40}] {pos}/{len} tiles, {eta} left",
+                "rendering",
+            );
             let ray_by_ray = RayByRay { accel: &*accel };
             let primary = primary_of(&*accel, &ray_by_ray);
-            let output = render::render(&scene, &*accel, primary, &settings, &|| progress.tick())?;
+            let output =
+                render::render(&scene, &*accel, primary, &settings, &|| progress.advance(1))?;
             progress.bar.finish_and_clear();
             Ok((output, build_seconds, accel.structure()))
         })
@@ -518,6 +611,132 @@ fn run_gen(args: GenArgs) -> CliResult {
             .map_err(|e| format!("{}: cannot write the scene: {e}", path.display()).into()),
         None => print_line(text.trim_end()),
     }
+}
+
+fn run_bench(args: BenchArgs) -> CliResult {
+    let mut config = if args.quick {
+        BenchConfig::quick()
+    } else {
+        BenchConfig::paper()
+    };
+    if let Some(scenes) = args.scenes {
+        config.scenes = scenes;
+    }
+    if let Some(accels) = args.accels {
+        config.accels = accels;
+    }
+    if let Some(resolutions) = args.resolutions {
+        config.resolutions = resolutions;
+    }
+    if let Some(spp) = args.spp {
+        config.spp = spp;
+    }
+    if let Some(repeats) = args.repeats {
+        config.repeats = repeats;
+    }
+    config.threads = args.threads as usize;
+    config.primary_only = args.primary_only;
+    config.brute_limit = args.brute_limit;
+    config.max_depth = args.max_depth;
+    config.tile_pixels = args.tile;
+    config.build = args.build.options();
+    config.max_objects = args.build.max_objects;
+    config.parse = args.scene_args.parse_options();
+    config.provenance = Provenance {
+        command: command_line(),
+        source: source_revision(),
+    };
+    let bench = Bench::new(config)?;
+    for s in bench.scenes() {
+        print_warnings(&s.scene);
+    }
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("{}: cannot create the directory: {e}", args.out.display()))?;
+    let progress = (!args.quiet).then(|| {
+        Progress::new(
+            0,
+            "{msg}\n[{bar:40}] {percent}% of the estimated work, {elapsed} so far, {eta} left",
+            "starting",
+        )
+    });
+    let results = bench.run(&mut |p: &BenchProgress| {
+        if let Some(progress) = &progress {
+            progress.bar.set_length(p.work_total);
+            progress.bar.set_message(format!(
+                "cell {}/{} ({} left): {}",
+                p.index + 1,
+                p.cells,
+                p.cells - p.index - 1,
+                p.what
+            ));
+            progress.advance(p.work_done - progress.bar.position());
+        }
+    })?;
+    if let Some(progress) = progress {
+        progress.bar.finish_and_clear();
+    }
+    let mut written = bench::report::write_tables(&args.out, &results)?;
+    written.extend(bench::plot::write_plots(&args.out, &results)?);
+    if !args.quiet {
+        for row in &results.rows {
+            if let bench::Outcome::Skipped(reason) = &row.outcome {
+                eprintln!(
+                    "skipped {} on {} at {}x{}: {reason}",
+                    row.accel, row.scene, row.width, row.height
+                );
+            }
+        }
+        let measured = results
+            .rows
+            .iter()
+            .filter(|r| r.measured().is_some())
+            .count();
+        eprintln!(
+            "{measured} of {} cells measured; wrote {} files to {}, see {}",
+            results.rows.len(),
+            written.len(),
+            args.out.display(),
+            args.out.join("report.md").display()
+        );
+    }
+    Ok(())
+}
+
+/// The command line as typed, arguments with spaces or quotes quoted.
+fn command_line() -> String {
+    let words: Vec<String> = std::env::args()
+        .map(|a| {
+            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$\\".contains(c)) {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            } else {
+                a
+            }
+        })
+        .collect();
+    words.join(" ")
+}
+
+/// The git commit of the checkout this binary was built from, marked when
+/// it has uncommitted changes to tracked files; `None` without git.
+fn source_revision() -> Option<String> {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .arg("-C")
+            .arg(env!("CARGO_MANIFEST_DIR"))
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let commit = git(&["rev-parse", "HEAD"])?;
+    let dirty =
+        git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    Some(if dirty {
+        format!("{commit} with uncommitted changes")
+    } else {
+        commit
+    })
 }
 
 /// Prints a line on stdout; a closed pipe (`octobeam ... | head`) is not an error.

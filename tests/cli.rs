@@ -1,56 +1,17 @@
 //! The `octobeam` command line end to end: the binary is run as a user
 //! would run it, and its files, stdout, stderr and exit codes are checked.
 
+mod common;
+
+use common::{failed, octobeam, stderr, stdout, succeeded};
 use octobeam::accel::AccelKind;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn octobeam(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octobeam"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the octobeam binary runs")
-}
-
-fn stdout(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Asserts success, showing stderr otherwise.
-fn succeeded(out: &Output, what: &str) {
-    assert!(
-        out.status.success(),
-        "{what}: exit {:?}, stderr:\n{}",
-        out.status.code(),
-        stderr(out)
-    );
-}
-
-/// Asserts an orderly failure: a non-zero exit code, not a panic or a signal.
-fn failed(out: &Output, what: &str) {
-    let code = out.status.code();
-    assert!(
-        matches!(code, Some(c) if c != 0 && c != 101),
-        "{what}: exit {code:?} (expected an error exit, not success, a panic or a signal), stderr:\n{}",
-        stderr(out)
-    );
-    assert!(!stderr(out).contains("panicked"), "{what}: {}", stderr(out));
-}
+use std::process::Output;
 
 /// A fresh directory for one test's files.
 fn scratch(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli")
-        .join(test);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("cli", test)
 }
 
 fn s(path: &Path) -> &str {
@@ -432,7 +393,7 @@ fn stats_prints_the_structure_report() {
 fn help_for_every_subcommand() {
     let out = octobeam(&["--help"]);
     succeeded(&out, "--help");
-    for sub in ["render", "hits", "info", "stats"] {
+    for sub in ["render", "hits", "info", "stats", "bench"] {
         assert!(stdout(&out).contains(sub), "--help lists {sub}");
         let out = octobeam(&[sub, "--help"]);
         succeeded(&out, &format!("{sub} --help"));

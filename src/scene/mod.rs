@@ -16,6 +16,7 @@ pub use nff::{ParseError, ParseErrorKind, ParseOptions, SceneError};
 
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Vec3};
+use std::path::Path;
 
 /// An NFF `f` material.
 #[derive(Clone, Debug, PartialEq)]
@@ -78,6 +79,10 @@ pub struct Scene {
 /// The built-in default scene, rendered when no scene file is given.
 pub const DEFAULT_SCENE_NFF: &str = include_str!("default.nff");
 
+/// Where [`Scene::open`] looks for a scene given by bare name (`teapot-6`
+/// for `scenes/teapot-6.nff`), relative to the working directory.
+pub const SCENE_DIR: &str = "scenes";
+
 impl Scene {
     /// Parses the built-in default scene.
     pub fn default_scene() -> Scene {
@@ -90,12 +95,44 @@ impl Scene {
     }
 
     /// Reads and parses an NFF file.
-    pub fn load(path: &std::path::Path, options: &ParseOptions) -> Result<Scene, SceneError> {
+    pub fn load(path: &Path, options: &ParseOptions) -> Result<Scene, SceneError> {
         let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
             path: path.display().to_string(),
             source,
         })?;
         Ok(nff::parse(&bytes, &path.display().to_string(), options)?)
+    }
+
+    /// Opens a scene by the name the command line and the benchmarks take,
+    /// trying in turn: a generated scene (`paper-random`, `paper-cluster`,
+    /// optionally `NAME:SEED`; it takes precedence over a file of that name,
+    /// write `./NAME` for the file), an NFF file at `spec`, and
+    /// `scenes/SPEC.nff` ([`SCENE_DIR`]; `teapot-6` for the SPD teapot).
+    pub fn open(spec: &Path, options: &ParseOptions) -> Result<Scene, SceneError> {
+        if let Some(name) = spec.to_str() {
+            if let Some((generator, seed)) =
+                generate::Generator::parse_spec(name).map_err(SceneError::Seed)?
+            {
+                return Ok(generator.scene(seed)?);
+            }
+        }
+        if spec.exists() {
+            return Scene::load(spec, options);
+        }
+        let mut named = Path::new(SCENE_DIR).join(spec);
+        named.as_mut_os_string().push(".nff");
+        if named.is_file() {
+            return Scene::load(&named, options);
+        }
+        let generators: Vec<&str> = generate::Generator::all()
+            .iter()
+            .map(|g| g.name())
+            .collect();
+        Err(SceneError::NotFound {
+            spec: spec.display().to_string(),
+            generators: generators.join(", "),
+            dir: SCENE_DIR,
+        })
     }
 
     pub fn material_of(&self, object: u32) -> &Material {
@@ -130,5 +167,38 @@ impl Scene {
             }
         }
         counts
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn open(spec: &str) -> Result<Scene, SceneError> {
+        Scene::open(Path::new(spec), &ParseOptions::default())
+    }
+
+    #[test]
+    fn open_resolves_generators_files_and_spd_names() {
+        let random = open("paper-random").unwrap();
+        assert_eq!(random.objects.len(), 400);
+        let seeded = open("paper-random:7").unwrap();
+        assert_eq!(seeded.objects.len(), 400);
+        assert_ne!(seeded.bounds, random.bounds, "another seed, another scene");
+        // Tests run in the package root, where scenes/ is.
+        let by_name = open("teapot-6").unwrap();
+        let by_path = open("scenes/teapot-6.nff").unwrap();
+        assert_eq!(by_name.objects.len(), 2292);
+        assert_eq!(by_path.objects.len(), by_name.objects.len());
+    }
+
+    #[test]
+    fn open_names_what_it_could_not_find() {
+        let err = open("paper-random:x").err().map(|e| e.to_string());
+        assert!(err.is_some_and(|e| e.contains("seed") && e.contains("'x'")));
+        let err = open("no-such-scene").err().map(|e| e.to_string());
+        assert!(err.is_some_and(|e| e.contains("no-such-scene")
+            && e.contains("paper-cluster")
+            && e.contains("scenes/")));
     }
 }

@@ -77,7 +77,7 @@ pub enum ParseErrorKind {
     },
 }
 
-/// Errors of loading a scene from disk.
+/// Errors of loading a scene: from disk, or by name ([`super::Scene::open`]).
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     #[error("{path}: cannot read the file: {source}")]
@@ -87,6 +87,16 @@ pub enum SceneError {
     },
     #[error(transparent)]
     Parse(#[from] ParseError),
+    /// A generated scene's `NAME:SEED` whose seed is not a number.
+    #[error("{0}")]
+    Seed(String),
+    /// A name that is no generated scene, no file and no `scenes/NAME.nff`.
+    #[error("{spec}: no such scene: expected a generated scene ({generators}), an NFF file or the name of one in {dir}/")]
+    NotFound {
+        spec: String,
+        generators: String,
+        dir: &'static str,
+    },
 }
 
 #[derive(Clone, Copy, Debug)]

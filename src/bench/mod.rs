@@ -1,0 +1,680 @@
+//! The experiments of the paper (its figures 6 and 7), and more: a matrix
+//! of scenes × samples per pixel × resolutions × methods, each cell rendered
+//! (or, with [`BenchConfig::primary_only`], its primary visibility traced
+//! alone through [`trace_primary`]) [`BenchConfig::repeats`] times.
+//!
+//! Each repeat builds the accelerator afresh, so a cell keeps four times
+//! apart, as median, minimum and maximum over its repeats: build, primary
+//! visibility, shading (none with `primary_only`) and the total of the
+//! three. The paper's comparison is T.Haces (`beam`) against B.Box
+//! (`bvh-gs`), Samet-Estándar (`octree-samet`) and Samet-Net
+//! (`octree-links`) on its two scenes at five resolutions ([`BenchConfig::paper`]).
+//!
+//! Invariants: cells run in a fixed order (scene, samples per pixel,
+//! resolution, method, as listed in the configuration); the counters of a
+//! cell are its first repeat's, and they do not depend on timing or on the
+//! number of threads, so every output but the times is the same from run to
+//! run. Brute force is skipped, with the reason recorded in its row, where
+//! its cost, estimated as objects × primary rays, is above
+//! [`BenchConfig::brute_limit`]. A beam cell has one more, untimed, run with
+//! the beam tracer's phase timers on, for the shares of its phases.
+//!
+//! [`report`] writes the tables (CSV, JSON, Markdown), [`plot`] the figures
+//! (SVG).
+
+pub mod plot;
+pub mod report;
+
+use crate::accel::octree::OctreeOptions;
+use crate::accel::{self, AccelKind, BuildOptions};
+use crate::render::sampling::SampleGrid;
+use crate::render::{render, trace_primary, RenderSettings};
+use crate::scene::generate::Generator;
+use crate::scene::{CameraError, ParseOptions, Scene, SceneError};
+use crate::stats::TraceStats;
+use crate::visibility::{primary_of, RayByRay};
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+
+/// The paper's resolutions.
+pub const PAPER_RESOLUTIONS: [(u32, u32); 5] = [
+    (320, 200),
+    (640, 480),
+    (800, 600),
+    (1024, 768),
+    (1280, 1024),
+];
+
+/// The paper's two scenes, generated ([`crate::scene::generate`]).
+pub const PAPER_SCENES: [&str; 2] = ["paper-random", "paper-cluster"];
+
+/// The methods the paper compared.
+pub const PAPER_METHODS: [AccelKind; 4] = [
+    AccelKind::BvhGs,
+    AccelKind::OctreeSamet,
+    AccelKind::OctreeLinks,
+    AccelKind::Beam,
+];
+
+/// The paper's octree build rule, a leaf holds at most two objects, which
+/// the benchmarks use on the paper's generated scenes: with it
+/// `paper-random` has 1,241 nodes (the paper: about 1,250) and
+/// `paper-cluster` 457 (about 450). On the SPD scenes, whose polygons share
+/// vertices, it drives the tree to its depth limit (teapot-6: 6.3 million
+/// nodes, 800 MB), so they keep [`OctreeOptions::default`]'s rule.
+pub const PAPER_MAX_OBJECTS: usize = 2;
+
+/// The default bound on brute force's estimated cost (objects × primary
+/// rays): about ten seconds of primary visibility on one core.
+pub const DEFAULT_BRUTE_LIMIT: f64 = 1e9;
+
+/// The paper's name of a method, for the methods it compared.
+pub fn paper_name(kind: AccelKind) -> Option<&'static str> {
+    match kind {
+        AccelKind::BvhGs => Some("B.Box"),
+        AccelKind::OctreeSamet => Some("Samet-Estándar"),
+        AccelKind::OctreeLinks => Some("Samet-Net"),
+        AccelKind::Beam => Some("T.Haces"),
+        _ => None,
+    }
+}
+
+/// A method's name with the paper's in parentheses: `bvh-gs (B.Box)`.
+pub fn method_label(kind: AccelKind) -> String {
+    match paper_name(kind) {
+        Some(paper) => format!("{} ({paper})", kind.name()),
+        None => kind.name().to_string(),
+    }
+}
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct BenchConfig {
+    /// Scene names as [`Scene::open`] takes them.
+    pub scenes: Vec<String>,
+    pub accels: Vec<AccelKind>,
+    /// `(width, height)` in pixels.
+    pub resolutions: Vec<(u32, u32)>,
+    /// Samples per pixel, each a square `k * k`.
+    pub spp: Vec<u32>,
+    /// Worker threads of the render.
+    pub threads: usize,
+    /// Timed runs of each cell.
+    pub repeats: u32,
+    /// Time primary visibility alone, without shading.
+    pub primary_only: bool,
+    /// Skip brute force above this many object × primary-ray pairs.
+    pub brute_limit: f64,
+    /// The build options; the octree's `max_objects` is overridden by
+    /// [`BenchConfig::max_objects`].
+    pub build: BuildOptions,
+    /// The octree's objects per leaf; `None` for [`PAPER_MAX_OBJECTS`] on the
+    /// paper's generated scenes and the default rule on the others.
+    pub max_objects: Option<usize>,
+    pub parse: ParseOptions,
+    /// Longest chain of rays, primary ray included.
+    pub max_depth: u32,
+    /// Side of a screen tile in pixels.
+    pub tile_pixels: u32,
+    /// How the run was asked for, recorded with the results.
+    pub provenance: Provenance,
+}
+
+/// How a run was asked for.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Provenance {
+    /// The command line, as typed.
+    pub command: String,
+    /// The source revision measured, when known.
+    pub source: Option<String>,
+}
+
+impl BenchConfig {
+    /// The paper's matrix: its two scenes at its five resolutions, one
+    /// sample per pixel, its four methods and every other one, the paper's
+    /// octree rule on its scenes, five repeats on one thread.
+    pub fn paper() -> BenchConfig {
+        BenchConfig {
+            scenes: PAPER_SCENES.iter().map(|s| s.to_string()).collect(),
+            accels: AccelKind::all().to_vec(),
+            resolutions: PAPER_RESOLUTIONS.to_vec(),
+            spp: vec![1],
+            threads: 1,
+            repeats: 5,
+            primary_only: false,
+            brute_limit: DEFAULT_BRUTE_LIMIT,
+            build: BuildOptions::default(),
+            max_objects: None,
+            parse: ParseOptions::default(),
+            max_depth: 5,
+            tile_pixels: 16,
+            provenance: Provenance::default(),
+        }
+    }
+
+    /// A small matrix for smoke tests: the paper's scenes at its two
+    /// smallest resolutions, its four methods, one repeat.
+    pub fn quick() -> BenchConfig {
+        BenchConfig {
+            accels: PAPER_METHODS.to_vec(),
+            resolutions: PAPER_RESOLUTIONS[..2].to_vec(),
+            repeats: 1,
+            ..BenchConfig::paper()
+        }
+    }
+}
+
+/// Why a benchmark could not run or write its results.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error("{0}")]
+    Config(String),
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error("{scene}: {source}")]
+    Camera { scene: String, source: CameraError },
+    #[error("cannot start the worker threads: {0}")]
+    Threads(#[from] rayon::ThreadPoolBuildError),
+    #[error("{path}: cannot write: {source}")]
+    Write {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: cannot draw the plot: {message}")]
+    Plot { path: String, message: String },
+}
+
+/// A scene of the matrix, loaded.
+pub struct BenchScene {
+    /// The name it was given by.
+    pub spec: String,
+    pub scene: Scene,
+    /// The accelerators' build options for this scene.
+    pub build: BuildOptions,
+}
+
+/// One cell of the matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Cell {
+    /// Index into [`Bench::scenes`].
+    pub scene: usize,
+    pub accel: AccelKind,
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+}
+
+impl Cell {
+    pub fn primary_rays(&self) -> u64 {
+        self.width as u64 * self.height as u64 * self.spp as u64
+    }
+}
+
+/// Median, minimum and maximum of a cell's repeats.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Spread {
+    pub median: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Spread {
+    /// The spread of `values` (at least one).
+    pub fn of(values: &[f64]) -> Spread {
+        let mut sorted = values.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let n = sorted.len();
+        let median = match n {
+            0 => f64::NAN,
+            _ if n % 2 == 1 => sorted[n / 2],
+            _ => (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0,
+        };
+        Spread {
+            median,
+            min: sorted.first().copied().unwrap_or(f64::NAN),
+            max: sorted.last().copied().unwrap_or(f64::NAN),
+        }
+    }
+}
+
+/// What a measured cell cost.
+#[derive(Clone, Debug)]
+pub struct Measurement {
+    pub repeats: u32,
+    pub build: Spread,
+    pub primary: Spread,
+    /// `None` with `primary_only`.
+    pub shading: Option<Spread>,
+    /// Build, primary visibility and shading together.
+    pub total: Spread,
+    /// The first repeat's counters.
+    pub stats: TraceStats,
+    /// The beam tracer's phase shares (beam cells only).
+    pub beam_phases: Option<[(&'static str, f64); 4]>,
+    /// The accelerator's structure report.
+    pub structure: serde_json::Value,
+}
+
+impl Measurement {
+    /// The time the tables and plots compare: the total of a render, or
+    /// primary visibility alone when there was no shading.
+    pub fn time(&self) -> Spread {
+        match self.shading {
+            Some(_) => self.total,
+            None => self.primary,
+        }
+    }
+}
+
+/// A cell's outcome.
+#[derive(Clone, Debug)]
+pub enum Outcome {
+    Measured(Box<Measurement>),
+    Skipped(String),
+}
+
+/// One row of the results: a cell and its outcome.
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub scene: String,
+    pub objects: usize,
+    pub accel: AccelKind,
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub primary_rays: u64,
+    pub outcome: Outcome,
+}
+
+impl Row {
+    pub fn measured(&self) -> Option<&Measurement> {
+        match &self.outcome {
+            Outcome::Measured(m) => Some(m),
+            Outcome::Skipped(_) => None,
+        }
+    }
+}
+
+/// What every row shares: how and where the run was made.
+#[derive(Clone, Debug, Serialize)]
+pub struct Meta {
+    pub octobeam: &'static str,
+    pub command: String,
+    pub source: Option<String>,
+    /// `std::thread::available_parallelism`.
+    pub cores: usize,
+    pub threads: usize,
+    pub repeats: u32,
+    pub primary_only: bool,
+    pub brute_limit: f64,
+    /// `None` for the paper's rule on its scenes, the default elsewhere.
+    pub octree_max_objects: Option<usize>,
+    pub octree_max_depth: u32,
+    pub max_depth: u32,
+}
+
+/// A finished run.
+#[derive(Clone, Debug)]
+pub struct BenchResults {
+    pub meta: Meta,
+    pub rows: Vec<Row>,
+}
+
+impl BenchResults {
+    /// The scenes, in the order they ran, with their object counts.
+    pub fn scenes(&self) -> Vec<(&str, usize)> {
+        distinct(self.rows.iter().map(|r| (r.scene.as_str(), r.objects)))
+    }
+
+    pub fn spps(&self) -> Vec<u32> {
+        distinct(self.rows.iter().map(|r| r.spp))
+    }
+
+    pub fn resolutions(&self) -> Vec<(u32, u32)> {
+        distinct(self.rows.iter().map(|r| (r.width, r.height)))
+    }
+
+    pub fn accels(&self) -> Vec<AccelKind> {
+        distinct(self.rows.iter().map(|r| r.accel))
+    }
+
+    /// The rows of one scene, in the order they ran.
+    pub fn of_scene<'a>(&'a self, scene: &'a str) -> impl Iterator<Item = &'a Row> + 'a {
+        self.rows.iter().filter(move |r| r.scene == scene)
+    }
+}
+
+/// The distinct items of `items`, in order of first appearance.
+fn distinct<T: PartialEq>(items: impl Iterator<Item = T>) -> Vec<T> {
+    let mut seen = Vec::new();
+    for item in items {
+        if !seen.contains(&item) {
+            seen.push(item);
+        }
+    }
+    seen
+}
+
+/// Where a run stands, told before each cell.
+pub struct BenchProgress<'a> {
+    /// Index of the cell about to run.
+    pub index: usize,
+    pub cells: usize,
+    /// A description of the cell: `paper-random 640x480 spp 1 octree-links`.
+    pub what: &'a str,
+    /// Estimated work done and in all, in primary rays traced.
+    pub work_done: u64,
+    pub work_total: u64,
+}
+
+/// A matrix ready to run: the configuration checked and its scenes loaded.
+pub struct Bench {
+    config: BenchConfig,
+    scenes: Vec<BenchScene>,
+}
+
+/// Times and counters of one run of a cell.
+struct Run {
+    build: f64,
+    primary: f64,
+    shading: Option<f64>,
+    total: f64,
+    stats: TraceStats,
+    structure: serde_json::Value,
+}
+
+impl Bench {
+    /// Checks `config` and loads its scenes.
+    pub fn new(config: BenchConfig) -> Result<Bench, BenchError> {
+        let empty = [
+            ("scenes", config.scenes.is_empty()),
+            ("methods", config.accels.is_empty()),
+            ("resolutions", config.resolutions.is_empty()),
+            ("samples per pixel", config.spp.is_empty()),
+        ];
+        if let Some((what, _)) = empty.iter().find(|(_, e)| *e) {
+            return Err(BenchError::Config(format!(
+                "expected some {what}, found none"
+            )));
+        }
+        if config.repeats == 0 || config.threads == 0 {
+            return Err(BenchError::Config(
+                "expected at least one repeat and one thread".into(),
+            ));
+        }
+        if let Some(n) = config.spp.iter().find(|&&n| !is_square(n)) {
+            return Err(BenchError::Config(format!(
+                "expected square numbers of samples per pixel (1, 4, 9, ...), found {n}"
+            )));
+        }
+        let scenes = config
+            .scenes
+            .iter()
+            .map(|spec| {
+                let scene = Scene::open(Path::new(spec), &config.parse)?;
+                let generated = matches!(Generator::parse_spec(spec), Ok(Some(_)));
+                let mut build = config.build.clone();
+                build.octree.max_objects = config.max_objects.unwrap_or(if generated {
+                    PAPER_MAX_OBJECTS
+                } else {
+                    OctreeOptions::default().max_objects
+                });
+                Ok(BenchScene {
+                    spec: spec.clone(),
+                    scene,
+                    build,
+                })
+            })
+            .collect::<Result<Vec<_>, BenchError>>()?;
+        Ok(Bench { config, scenes })
+    }
+
+    pub fn config(&self) -> &BenchConfig {
+        &self.config
+    }
+
+    pub fn scenes(&self) -> &[BenchScene] {
+        &self.scenes
+    }
+
+    /// The cells in the order they run.
+    pub fn cells(&self) -> Vec<Cell> {
+        let c = &self.config;
+        let mut cells = Vec::new();
+        for scene in 0..self.scenes.len() {
+            for &spp in &c.spp {
+                for &(width, height) in &c.resolutions {
+                    for &accel in &c.accels {
+                        cells.push(Cell {
+                            scene,
+                            accel,
+                            width,
+                            height,
+                            spp,
+                        });
+                    }
+                }
+            }
+        }
+        cells
+    }
+
+    /// Why `cell` is not run, if it is not.
+    pub fn skip_reason(&self, cell: &Cell) -> Option<String> {
+        let objects = self.scenes[cell.scene].scene.objects.len();
+        let cost = objects as f64 * cell.primary_rays() as f64;
+        (cell.accel == AccelKind::Brute && cost > self.config.brute_limit).then(|| {
+            format!(
+                "brute force would make about {cost:.2e} intersection tests ({objects} objects x {} primary rays), above the limit of {:.0e} (--brute-limit)",
+                cell.primary_rays(),
+                self.config.brute_limit
+            )
+        })
+    }
+
+    /// Runs every cell, telling `progress` before each.
+    pub fn run(
+        &self,
+        progress: &mut dyn FnMut(&BenchProgress),
+    ) -> Result<BenchResults, BenchError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.config.threads)
+            .build()?;
+        let cells = self.cells();
+        let work = |cell: &Cell| cell.primary_rays() * self.runs(cell) as u64;
+        let work_total = cells.iter().map(work).sum();
+        let mut work_done = 0;
+        let mut rows = Vec::with_capacity(cells.len());
+        for (index, cell) in cells.iter().enumerate() {
+            let bench_scene = &self.scenes[cell.scene];
+            let what = format!(
+                "{} {}x{} spp {} {}",
+                bench_scene.spec, cell.width, cell.height, cell.spp, cell.accel
+            );
+            progress(&BenchProgress {
+                index,
+                cells: cells.len(),
+                what: &what,
+                work_done,
+                work_total,
+            });
+            let outcome = match self.skip_reason(cell) {
+                Some(reason) => Outcome::Skipped(reason),
+                None => Outcome::Measured(Box::new(self.measure(cell, &pool)?)),
+            };
+            work_done += work(cell);
+            rows.push(Row {
+                scene: bench_scene.spec.clone(),
+                objects: bench_scene.scene.objects.len(),
+                accel: cell.accel,
+                width: cell.width,
+                height: cell.height,
+                spp: cell.spp,
+                primary_rays: cell.primary_rays(),
+                outcome,
+            });
+        }
+        Ok(BenchResults {
+            meta: self.meta(),
+            rows,
+        })
+    }
+
+    /// How many runs `cell` takes: none when skipped, the repeats, and one
+    /// more for a beam cell's phase timing.
+    fn runs(&self, cell: &Cell) -> u32 {
+        match (self.skip_reason(cell), cell.accel) {
+            (Some(_), _) => 0,
+            (None, AccelKind::Beam) => self.config.repeats + 1,
+            (None, _) => self.config.repeats,
+        }
+    }
+
+    fn meta(&self) -> Meta {
+        let c = &self.config;
+        Meta {
+            octobeam: env!("CARGO_PKG_VERSION"),
+            command: c.provenance.command.clone(),
+            source: c.provenance.source.clone(),
+            cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            threads: c.threads,
+            repeats: c.repeats,
+            primary_only: c.primary_only,
+            brute_limit: c.brute_limit,
+            octree_max_objects: c.max_objects,
+            octree_max_depth: c.build.octree.max_depth,
+            max_depth: c.max_depth,
+        }
+    }
+
+    fn measure(&self, cell: &Cell, pool: &rayon::ThreadPool) -> Result<Measurement, BenchError> {
+        let bench_scene = &self.scenes[cell.scene];
+        let settings = RenderSettings {
+            width: cell.width,
+            height: cell.height,
+            spp: cell.spp,
+            jitter_seed: None,
+            max_depth: self.config.max_depth,
+            tile_pixels: self.config.tile_pixels,
+            show: None,
+        };
+        let camera_error = |source| BenchError::Camera {
+            scene: bench_scene.spec.clone(),
+            source,
+        };
+        let grid = settings
+            .sample_grid(&bench_scene.scene)
+            .map_err(camera_error)?;
+        let run = |options: &BuildOptions| {
+            pool.install(|| self.run_once(&bench_scene.scene, cell, &settings, &grid, options))
+                .map_err(camera_error)
+        };
+        let runs = (0..self.config.repeats)
+            .map(|_| run(&bench_scene.build))
+            .collect::<Result<Vec<Run>, BenchError>>()?;
+        let beam_phases = match cell.accel {
+            AccelKind::Beam => {
+                let mut timed = bench_scene.build.clone();
+                timed.beam.time_phases = true;
+                Some(run(&timed)?.stats.beam.phase_shares())
+            }
+            _ => None,
+        };
+        let spread = |f: fn(&Run) -> f64| Spread::of(&runs.iter().map(f).collect::<Vec<_>>());
+        let first = &runs[0];
+        Ok(Measurement {
+            repeats: self.config.repeats,
+            build: spread(|r| r.build),
+            primary: spread(|r| r.primary),
+            shading: first
+                .shading
+                .map(|_| spread(|r| r.shading.unwrap_or(f64::NAN))),
+            total: spread(|r| r.total),
+            stats: first.stats,
+            beam_phases,
+            structure: first.structure.clone(),
+        })
+    }
+
+    /// Builds `cell`'s accelerator and renders (or traces primary rays).
+    fn run_once(
+        &self,
+        scene: &Scene,
+        cell: &Cell,
+        settings: &RenderSettings,
+        grid: &SampleGrid,
+        options: &BuildOptions,
+    ) -> Result<Run, CameraError> {
+        let start = Instant::now();
+        let accel = accel::build(cell.accel, scene, options);
+        let build = start.elapsed().as_secs_f64();
+        let ray_by_ray = RayByRay { accel: &*accel };
+        let primary = primary_of(&*accel, &ray_by_ray);
+        let (primary_seconds, shading, stats) = if self.config.primary_only {
+            let start = Instant::now();
+            let (_, stats) = trace_primary(grid, primary, settings.tile_pixels, false, &|| {});
+            (start.elapsed().as_secs_f64(), None, stats)
+        } else {
+            let out = render(scene, &*accel, primary, settings, &|| {})?;
+            (out.primary_seconds, Some(out.shading_seconds), out.stats)
+        };
+        Ok(Run {
+            build,
+            primary: primary_seconds,
+            shading,
+            total: start.elapsed().as_secs_f64(),
+            stats,
+            structure: accel.structure(),
+        })
+    }
+}
+
+/// Whether `n` is a square `k * k` (`k >= 1`), as samples per pixel must be.
+pub fn is_square(n: u32) -> bool {
+    let k = (n as f64).sqrt().round() as u32;
+    n > 0 && k * k == n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spread_takes_median_min_and_max() {
+        let s = Spread::of(&[3.0, 1.0, 2.0]);
+        assert_eq!((s.median, s.min, s.max), (2.0, 1.0, 3.0));
+        let s = Spread::of(&[4.0, 1.0, 2.0, 3.0]);
+        assert_eq!((s.median, s.min, s.max), (2.5, 1.0, 4.0));
+    }
+
+    #[test]
+    fn brute_force_is_skipped_above_the_limit() {
+        let mut config = BenchConfig::quick();
+        config.accels = vec![AccelKind::Brute, AccelKind::Beam];
+        config.brute_limit = 400.0 * 320.0 * 200.0;
+        let bench = Bench::new(config).unwrap();
+        let skipped: Vec<_> = bench
+            .cells()
+            .into_iter()
+            .filter_map(|c| bench.skip_reason(&c).map(|_| (c.scene, c.accel, c.width)))
+            .collect();
+        // paper-random (400 objects) is at the limit at 320x200, above it at
+        // 640x480; paper-cluster (65 objects) stays below.
+        assert_eq!(skipped, [(0, AccelKind::Brute, 640)]);
+    }
+
+    #[test]
+    fn bad_configurations_are_errors() {
+        let mut config = BenchConfig::quick();
+        config.spp = vec![3];
+        assert!(matches!(Bench::new(config), Err(BenchError::Config(_))));
+        let mut config = BenchConfig::quick();
+        config.accels.clear();
+        assert!(matches!(Bench::new(config), Err(BenchError::Config(_))));
+        let mut config = BenchConfig::quick();
+        config.scenes = vec!["no-such-scene".into()];
+        let err = Bench::new(config).err().map(|e| e.to_string());
+        assert!(err.is_some_and(|e| e.contains("no-such-scene")));
+    }
+}

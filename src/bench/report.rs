@@ -1,0 +1,539 @@
+//! The tables of a benchmark run: `results.csv` and `results.json` (one row
+//! per cell, the same columns in both, the JSON with every counter and the
+//! structure report besides) and `report.md` (per scene: time by method and
+//! resolution, ratios to the fastest, the phases, counters per primary ray,
+//! the structures, and the cells skipped with why).
+//!
+//! Invariant: every column but the times is the same for two runs of the
+//! same matrix on the same source; rows keep the order the cells ran in.
+
+use super::{
+    method_label, paper_name, BenchError, BenchResults, Measurement, Meta, Outcome, Row, Spread,
+    PAPER_MAX_OBJECTS,
+};
+use crate::accel::octree::OctreeOptions;
+use crate::stats::{BeamCounters, TraceStats};
+use serde_json::{json, Value};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// A counter per primary ray: its column name, a short heading and the
+/// counter.
+struct PerRay {
+    column: &'static str,
+    heading: &'static str,
+    count: fn(&TraceStats) -> u64,
+}
+
+/// The traversal counters reported per primary ray.
+const RAY_COUNTERS: [PerRay; 8] = [
+    PerRay {
+        column: "tests_per_ray",
+        heading: "intersection tests",
+        count: |s| s.primary.intersection_tests,
+    },
+    PerRay {
+        column: "steps_per_ray",
+        heading: "traversal steps",
+        count: |s| s.primary.traversal_steps,
+    },
+    PerRay {
+        column: "leaves_per_ray",
+        heading: "leaves visited",
+        count: |s| s.primary.leaves_visited,
+    },
+    PerRay {
+        column: "empty_leaves_per_ray",
+        heading: "empty leaves",
+        count: |s| s.primary.empty_leaves_visited,
+    },
+    PerRay {
+        column: "neighbour_lookups_per_ray",
+        heading: "neighbour look-ups",
+        count: |s| s.primary.neighbour_lookups,
+    },
+    PerRay {
+        column: "levels_climbed_per_ray",
+        heading: "levels climbed",
+        count: |s| s.primary.levels_climbed,
+    },
+    PerRay {
+        column: "node_visits_per_ray",
+        heading: "node visits",
+        count: |s| s.primary.node_visits,
+    },
+    PerRay {
+        column: "box_tests_per_ray",
+        heading: "box tests",
+        count: |s| s.primary.box_tests,
+    },
+];
+
+/// The beam tracer's counters reported per primary ray.
+const BEAM_COUNTERS: [PerRay; 7] = [
+    PerRay {
+        column: "beams_per_ray",
+        heading: "beams",
+        count: |s| s.beam.beams_created,
+    },
+    PerRay {
+        column: "beam_splits_per_ray",
+        heading: "beam splits",
+        count: |s| s.beam.splits,
+    },
+    PerRay {
+        column: "beam_leaves_per_ray",
+        heading: "beam leaves",
+        count: |s| s.beam.leaves_visited,
+    },
+    PerRay {
+        column: "beam_neighbour_lookups_per_ray",
+        heading: "beam neighbour look-ups",
+        count: |s| s.beam.neighbour_lookups,
+    },
+    PerRay {
+        column: "samples_enumerated_per_ray",
+        heading: "samples enumerated",
+        count: |s| s.beam.samples_enumerated,
+    },
+    PerRay {
+        column: "samples_tested_again_per_ray",
+        heading: "samples tested again",
+        count: |s| s.beam.samples_tested_again,
+    },
+    PerRay {
+        column: "handed_off_per_ray",
+        heading: "handed off",
+        count: |s| s.beam.rays_handed_off,
+    },
+];
+
+/// Entries of the structure report copied into the tables.
+const STRUCTURE: [&str; 5] = ["nodes", "leaves", "cells", "max_depth", "bytes"];
+
+/// The names of the beam tracer's phases, in [`BeamCounters::phase_shares`]' order.
+fn beam_phase_names() -> [&'static str; 4] {
+    BeamCounters::default().phase_shares().map(|(name, _)| name)
+}
+
+/// Writes `results.csv`, `results.json` and `report.md` into `dir`.
+pub fn write_tables(dir: &Path, results: &BenchResults) -> Result<Vec<PathBuf>, BenchError> {
+    let json = serde_json::to_string_pretty(&json(results)).unwrap_or_default();
+    let files = [
+        ("results.csv", csv(results)),
+        ("results.json", json + "\n"),
+        ("report.md", markdown(results)),
+    ];
+    files
+        .into_iter()
+        .map(|(name, text)| {
+            let path = dir.join(name);
+            write(&path, text.as_bytes())?;
+            Ok(path)
+        })
+        .collect()
+}
+
+/// Writes a file, naming it in the error.
+pub(crate) fn write(path: &Path, bytes: &[u8]) -> Result<(), BenchError> {
+    std::fs::write(path, bytes).map_err(|source| BenchError::Write {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// A row's columns, in order: the cell, its times, its counters, its
+/// structure and the run's context.
+pub fn columns(meta: &Meta, row: &Row) -> Vec<(String, Value)> {
+    let m = row.measured();
+    let mut c: Vec<(String, Value)> = vec![
+        ("scene".into(), json!(row.scene)),
+        ("objects".into(), json!(row.objects)),
+        ("accel".into(), json!(row.accel.name())),
+        ("paper_name".into(), json!(paper_name(row.accel))),
+        ("width".into(), json!(row.width)),
+        ("height".into(), json!(row.height)),
+        ("spp".into(), json!(row.spp)),
+        ("primary_rays".into(), json!(row.primary_rays)),
+        (
+            "status".into(),
+            json!(if m.is_some() { "measured" } else { "skipped" }),
+        ),
+        (
+            "reason".into(),
+            match &row.outcome {
+                Outcome::Skipped(reason) => json!(reason),
+                Outcome::Measured(_) => Value::Null,
+            },
+        ),
+        ("repeats".into(), json!(m.map(|m| m.repeats))),
+    ];
+    let phases: [(&str, Option<Spread>); 4] = [
+        ("build", m.map(|m| m.build)),
+        ("primary", m.map(|m| m.primary)),
+        ("shading", m.and_then(|m| m.shading)),
+        ("total", m.map(|m| m.total)),
+    ];
+    for (phase, spread) in phases {
+        for (stat, value) in [
+            ("median", spread.map(|s| s.median)),
+            ("min", spread.map(|s| s.min)),
+            ("max", spread.map(|s| s.max)),
+        ] {
+            c.push((format!("{phase}_s_{stat}"), json!(value)));
+        }
+    }
+    c.push((
+        "primary_rays_per_second".into(),
+        json!(m.map(|m| row.primary_rays as f64 / m.primary.median)),
+    ));
+    let stats = m.map(|m| &m.stats);
+    for (name, count) in [
+        ("primary_hits", stats.map(|s| s.primary_hits)),
+        ("shadow_rays", stats.map(|s| s.shadow.rays)),
+        ("reflected_rays", stats.map(|s| s.reflected.rays)),
+        ("refracted_rays", stats.map(|s| s.refracted.rays)),
+        ("intersection_tests", stats.map(|s| s.intersection_tests())),
+    ] {
+        c.push((name.into(), json!(count)));
+    }
+    let rays = row.primary_rays.max(1) as f64;
+    for p in RAY_COUNTERS.iter().chain(&BEAM_COUNTERS) {
+        c.push((
+            p.column.into(),
+            json!(stats.map(|s| (p.count)(s) as f64 / rays)),
+        ));
+    }
+    let shares = m.and_then(|m| m.beam_phases);
+    for (i, name) in beam_phase_names().iter().enumerate() {
+        c.push((format!("share_{name}"), json!(shares.map(|s| s[i].1))));
+    }
+    for key in STRUCTURE {
+        c.push((
+            key.into(),
+            m.and_then(|m| m.structure.get(key).cloned())
+                .unwrap_or(Value::Null),
+        ));
+    }
+    c.push(("cores".into(), json!(meta.cores)));
+    c.push(("threads".into(), json!(meta.threads)));
+    c.push(("command".into(), json!(meta.command)));
+    c
+}
+
+/// One line per cell under a header line of column names.
+pub fn csv(results: &BenchResults) -> String {
+    let mut out = String::new();
+    for (i, row) in results.rows.iter().enumerate() {
+        let columns = columns(&results.meta, row);
+        if i == 0 {
+            let names: Vec<&str> = columns.iter().map(|(k, _)| k.as_str()).collect();
+            out += &names.join(",");
+            out.push('\n');
+        }
+        let cells: Vec<String> = columns.iter().map(|(_, v)| csv_field(v)).collect();
+        out += &cells.join(",");
+        out.push('\n');
+    }
+    out
+}
+
+fn csv_field(value: &Value) -> String {
+    match value {
+        Value::Null => String::new(),
+        Value::String(s) if s.contains([',', '"', '\n']) => {
+            format!("\"{}\"", s.replace('"', "\"\""))
+        }
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The run's context and one object per cell: the CSV's columns, every
+/// counter and the structure report.
+pub fn json(results: &BenchResults) -> Value {
+    let cells: Vec<Value> = results
+        .rows
+        .iter()
+        .map(|row| {
+            let mut object: serde_json::Map<String, Value> =
+                columns(&results.meta, row).into_iter().collect();
+            if let Some(m) = row.measured() {
+                object.insert("counters".into(), json!(m.stats));
+                object.insert("structure".into(), m.structure.clone());
+            }
+            Value::Object(object)
+        })
+        .collect();
+    json!({ "meta": results.meta, "cells": cells })
+}
+
+/// Seconds to three significant digits (at least three decimals).
+fn seconds(s: f64) -> String {
+    let decimals = if s > 0.0 && s < 1.0 {
+        (2 - s.log10().floor() as i32).max(3) as usize
+    } else if s < 10.0 {
+        2
+    } else {
+        1
+    };
+    format!("{s:.decimals$}")
+}
+
+/// A counter per ray: whole numbers above 100, two decimals below.
+fn per_ray(x: f64) -> String {
+    if x >= 100.0 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:.2}")
+    }
+}
+
+/// A Markdown table from a heading row and body rows.
+fn table(out: &mut String, heading: &[String], rows: &[Vec<String>]) {
+    let line = |cells: &[String]| format!("| {} |\n", cells.join(" | "));
+    out.push_str(&line(heading));
+    let rule: Vec<String> = (0..heading.len())
+        .map(|i| if i == 0 { "---".into() } else { "---:".into() })
+        .collect();
+    out.push_str(&line(&rule));
+    for row in rows {
+        out.push_str(&line(row));
+    }
+    out.push('\n');
+}
+
+/// A table with a row per method: `cells` gives a row's cells after the
+/// method's name, or `None` to leave the row out.
+fn method_table(
+    out: &mut String,
+    caption: &str,
+    columns: &[&str],
+    rows: &[&Row],
+    cells: &dyn Fn(&Row, &Measurement) -> Option<Vec<String>>,
+) {
+    let body: Vec<Vec<String>> = rows
+        .iter()
+        .filter_map(|row| {
+            let mut line = vec![method_label(row.accel)];
+            line.extend(cells(row, row.measured()?)?);
+            Some(line)
+        })
+        .collect();
+    if body.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "{caption}\n");
+    let mut heading = vec!["method".to_string()];
+    heading.extend(columns.iter().map(|c| c.to_string()));
+    table(out, &heading, &body);
+}
+
+/// The report: the run's context, then a section for each scene and
+/// number of samples per pixel.
+pub fn markdown(results: &BenchResults) -> String {
+    let meta = &results.meta;
+    let mut out = String::from("# octobeam bench\n\n");
+    let what = if meta.primary_only {
+        "primary visibility alone"
+    } else {
+        "a Whitted render (build, primary visibility, shading)"
+    };
+    let _ = writeln!(out, "- command: `{}`", meta.command);
+    if let Some(source) = &meta.source {
+        let _ = writeln!(out, "- source: {source}");
+    }
+    let _ = writeln!(
+        out,
+        "- octobeam {}, {} cores, {} worker thread(s)",
+        meta.octobeam, meta.cores, meta.threads
+    );
+    let _ = writeln!(
+        out,
+        "- each cell: {what}, {} repeat(s); times are medians in seconds (min and max in results.csv)",
+        meta.repeats
+    );
+    let rule = match meta.octree_max_objects {
+        Some(n) => format!("at most {n} objects per leaf"),
+        None => format!(
+            "at most {PAPER_MAX_OBJECTS} objects per leaf on the paper's scenes (its rule), {} on others",
+            OctreeOptions::default().max_objects
+        ),
+    };
+    let _ = writeln!(
+        out,
+        "- octree rule: {rule}, depth at most {}; rays at most {} deep\n",
+        meta.octree_max_depth, meta.max_depth
+    );
+    for (scene, objects) in results.scenes() {
+        for spp in results.spps() {
+            let rows: Vec<&Row> = results.of_scene(scene).filter(|r| r.spp == spp).collect();
+            let _ = writeln!(
+                out,
+                "## {scene} ({objects} objects), {spp} sample(s) per pixel\n"
+            );
+            time_tables(&mut out, results, &rows);
+            largest_tables(&mut out, results, &rows);
+            let skipped: Vec<String> = rows
+                .iter()
+                .filter_map(|r| match &r.outcome {
+                    Outcome::Skipped(reason) => Some(format!(
+                        "- {} at {}x{}: {reason}",
+                        r.accel, r.width, r.height
+                    )),
+                    Outcome::Measured(_) => None,
+                })
+                .collect();
+            if !skipped.is_empty() {
+                let _ = writeln!(out, "Skipped:\n\n{}\n", skipped.join("\n"));
+            }
+        }
+    }
+    out
+}
+
+/// Time by method and resolution, and the same over the fastest method's.
+fn time_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
+    let resolutions = results.resolutions();
+    let find = |accel, (w, h): (u32, u32)| {
+        rows.iter()
+            .find(|r| r.accel == accel && r.width == w && r.height == h)
+    };
+    let time_of = |accel, res| {
+        find(accel, res)
+            .and_then(|r| r.measured())
+            .map(|m| m.time().median)
+    };
+    let accels = results.accels();
+    let fastest: Vec<Option<f64>> = resolutions
+        .iter()
+        .map(|&res| {
+            accels
+                .iter()
+                .filter_map(|&a| time_of(a, res))
+                .min_by(f64::total_cmp)
+        })
+        .collect();
+    let mut heading = vec!["method".to_string()];
+    heading.extend(resolutions.iter().map(|(w, h)| format!("{w}x{h}")));
+    let mut times = Vec::new();
+    let mut ratios = Vec::new();
+    for &accel in &accels {
+        let mut t = vec![method_label(accel)];
+        let mut r = vec![method_label(accel)];
+        for (&res, fastest) in resolutions.iter().zip(&fastest) {
+            t.push(match find(accel, res).map(|row| row.measured()) {
+                None => String::new(),
+                Some(None) => "skipped".into(),
+                Some(Some(m)) => seconds(m.time().median),
+            });
+            r.push(match (time_of(accel, res), fastest) {
+                (Some(x), Some(f)) => format!("{:.2}", x / f),
+                _ => String::new(),
+            });
+        }
+        times.push(t);
+        ratios.push(r);
+    }
+    let what = if results.meta.primary_only {
+        "Primary visibility time (s)"
+    } else {
+        "Render time (s): build + primary visibility + shading"
+    };
+    let _ = writeln!(out, "{what}:\n");
+    table(out, &heading, &times);
+    let _ = writeln!(out, "Time over the fastest method's at each resolution:\n");
+    table(out, &heading, &ratios);
+}
+
+/// Phases, counters per primary ray, the beam tracer's counters and the
+/// structures, each method at the largest resolution where it was measured.
+fn largest_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
+    let largest: Vec<&Row> = results
+        .accels()
+        .into_iter()
+        .filter_map(|a| {
+            rows.iter()
+                .filter(|r| r.accel == a && r.measured().is_some())
+                .max_by_key(|r| r.primary_rays)
+                .copied()
+        })
+        .collect();
+    method_table(
+        out,
+        "Phases (s) and primary-visibility throughput, each method at the largest resolution where it was measured:",
+        &[
+            "resolution",
+            "build",
+            "primary visibility",
+            "shading",
+            "total",
+            "primary rays/s (millions)",
+        ],
+        &largest,
+        &|row, m| {
+            Some(vec![
+                format!("{}x{}", row.width, row.height),
+                seconds(m.build.median),
+                seconds(m.primary.median),
+                m.shading.map_or("-".into(), |s| seconds(s.median)),
+                seconds(m.total.median),
+                format!("{:.2}", row.primary_rays as f64 / m.primary.median / 1e6),
+            ])
+        },
+    );
+    let per_ray_table = |out: &mut String, caption, counters: &[PerRay], extra: &[String]| {
+        let used: Vec<&PerRay> = counters
+            .iter()
+            .filter(|p| {
+                largest
+                    .iter()
+                    .filter_map(|r| r.measured())
+                    .any(|m| (p.count)(&m.stats) > 0)
+            })
+            .collect();
+        let mut columns: Vec<&str> = used.iter().map(|p| p.heading).collect();
+        columns.extend(extra.iter().map(String::as_str));
+        method_table(out, caption, &columns, &largest, &|row, m| {
+            if used.iter().all(|p| (p.count)(&m.stats) == 0) {
+                return None;
+            }
+            let rays = row.primary_rays.max(1) as f64;
+            let mut cells: Vec<String> = used
+                .iter()
+                .map(|p| per_ray((p.count)(&m.stats) as f64 / rays))
+                .collect();
+            if !extra.is_empty() {
+                let shares = m.beam_phases?;
+                cells.extend(shares.iter().map(|(_, v)| format!("{:.0} %", v * 100.0)));
+            }
+            Some(cells)
+        });
+    };
+    per_ray_table(
+        out,
+        "Counters per primary ray, at the same resolutions:",
+        &RAY_COUNTERS,
+        &[],
+    );
+    let shares: Vec<String> = beam_phase_names()
+        .iter()
+        .map(|p| format!("{} share", p.replace('_', " ")))
+        .collect();
+    per_ray_table(
+        out,
+        "The beam tracer's counters per primary ray, and the shares of its time (from a separate run with its phase timers on):",
+        &BEAM_COUNTERS,
+        &shares,
+    );
+    let structure: Vec<String> = STRUCTURE.iter().map(|k| k.replace('_', " ")).collect();
+    let structure: Vec<&str> = structure.iter().map(String::as_str).collect();
+    method_table(out, "Structures:", &structure, &largest, &|_, m| {
+        Some(
+            STRUCTURE
+                .iter()
+                .map(|k| m.structure.get(*k).map_or(String::new(), |v| v.to_string()))
+                .collect(),
+        )
+    });
+}

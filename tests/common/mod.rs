@@ -1,0 +1,53 @@
+//! Helpers of the tests that run the `octobeam` binary (each test crate
+//! uses some of them).
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn octobeam(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_octobeam"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the octobeam binary runs")
+}
+
+pub fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Asserts success, showing stderr otherwise.
+pub fn succeeded(out: &Output, what: &str) {
+    assert!(
+        out.status.success(),
+        "{what}: exit {:?}, stderr:\n{}",
+        out.status.code(),
+        stderr(out)
+    );
+}
+
+/// Asserts an orderly failure: a non-zero exit code, not a panic or a signal.
+pub fn failed(out: &Output, what: &str) {
+    let code = out.status.code();
+    assert!(
+        matches!(code, Some(c) if c != 0 && c != 101),
+        "{what}: exit {code:?} (expected an error exit, not success, a panic or a signal), stderr:\n{}",
+        stderr(out)
+    );
+    assert!(!stderr(out).contains("panicked"), "{what}: {}", stderr(out));
+}
+
+/// A fresh directory for one test's files, `target/tmp/GROUP/TEST`.
+pub fn scratch(group: &str, test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(group)
+        .join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
