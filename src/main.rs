@@ -663,10 +663,10 @@ fn run_bench(args: BenchArgs) -> CliResult {
         if let Some(progress) = &progress {
             progress.bar.set_length(p.work_total);
             progress.bar.set_message(format!(
-                "cell {}/{} ({} left): {}",
+                "run {}/{} ({} left): {}",
                 p.index + 1,
-                p.cells,
-                p.cells - p.index - 1,
+                p.runs,
+                p.runs - p.index - 1,
                 p.what
             ));
             progress.advance(p.work_done - progress.bar.position());

@@ -10,7 +10,11 @@
 //! (`bvh-gs`), Samet-Estándar (`octree-samet`) and Samet-Net
 //! (`octree-links`) on its two scenes at five resolutions ([`BenchConfig::paper`]).
 //!
-//! Invariants: cells run in a fixed order (scene, samples per pixel,
+//! The repeats run in rounds, every cell once per round, so that a burst
+//! of load from elsewhere on a shared machine spoils one repeat of many
+//! cells (which the medians discard) rather than every repeat of one.
+//!
+//! Invariants: rows come in a fixed order (scene, samples per pixel,
 //! resolution, method, as listed in the configuration); the counters of a
 //! cell are its first repeat's, and they do not depend on timing or on the
 //! number of threads, so every output but the times is the same from run to
@@ -356,12 +360,12 @@ fn distinct<T: PartialEq>(items: impl Iterator<Item = T>) -> Vec<T> {
     seen
 }
 
-/// Where a run stands, told before each cell.
+/// Where a benchmark stands, told before each run of a cell.
 pub struct BenchProgress<'a> {
-    /// Index of the cell about to run.
+    /// Index of the run about to start, of `runs` in all.
     pub index: usize,
-    pub cells: usize,
-    /// A description of the cell: `paper-random 640x480 spp 1 octree-links`.
+    pub runs: usize,
+    /// The cell and run: `paper-random 640x480 spp 1 octree-links, repeat 2/5`.
     pub what: &'a str,
     /// Estimated work done and in all, in primary rays traced.
     pub work_done: u64,
@@ -473,7 +477,11 @@ impl Bench {
         })
     }
 
-    /// Runs every cell, telling `progress` before each.
+    /// Runs every cell: the repeats in rounds (every cell once, then every
+    /// cell again, ...), so that a burst of load from elsewhere on the
+    /// machine falls on one repeat of many cells, which their medians
+    /// discard, rather than on every repeat of one cell; then the beam
+    /// cells' phase-timing runs. Tells `progress` before each run.
     pub fn run(
         &self,
         progress: &mut dyn FnMut(&BenchProgress),
@@ -482,53 +490,84 @@ impl Bench {
             .num_threads(self.config.threads)
             .build()?;
         let cells = self.cells();
-        let work = |cell: &Cell| cell.primary_rays() * self.runs(cell) as u64;
-        let work_total = cells.iter().map(work).sum();
+        let skips: Vec<Option<String>> = cells.iter().map(|c| self.skip_reason(c)).collect();
+        let prepared = cells
+            .iter()
+            .map(|c| self.prepare(c))
+            .collect::<Result<Vec<_>, BenchError>>()?;
+        let measured: Vec<usize> = (0..cells.len()).filter(|&i| skips[i].is_none()).collect();
+        // (cell, whether this is its phase-timing run)
+        let schedule: Vec<(usize, bool)> = (0..self.config.repeats)
+            .flat_map(|_| measured.iter().map(|&i| (i, false)))
+            .chain(
+                measured
+                    .iter()
+                    .filter(|&&i| cells[i].accel == AccelKind::Beam)
+                    .map(|&i| (i, true)),
+            )
+            .collect();
+        let work_total = schedule.iter().map(|&(i, _)| cells[i].primary_rays()).sum();
         let mut work_done = 0;
-        let mut rows = Vec::with_capacity(cells.len());
-        for (index, cell) in cells.iter().enumerate() {
+        let mut runs: Vec<Vec<Run>> = cells.iter().map(|_| Vec::new()).collect();
+        let mut phases = vec![None; cells.len()];
+        for (index, &(i, timed)) in schedule.iter().enumerate() {
+            let cell = &cells[i];
             let bench_scene = &self.scenes[cell.scene];
+            let run_name = match timed {
+                false => format!("repeat {}/{}", runs[i].len() + 1, self.config.repeats),
+                true => "phase timing".to_string(),
+            };
             let what = format!(
-                "{} {}x{} spp {} {}",
+                "{} {}x{} spp {} {}, {run_name}",
                 bench_scene.spec, cell.width, cell.height, cell.spp, cell.accel
             );
             progress(&BenchProgress {
                 index,
-                cells: cells.len(),
+                runs: schedule.len(),
                 what: &what,
                 work_done,
                 work_total,
             });
-            let outcome = match self.skip_reason(cell) {
-                Some(reason) => Outcome::Skipped(reason),
-                None => Outcome::Measured(Box::new(self.measure(cell, &pool)?)),
-            };
-            work_done += work(cell);
-            rows.push(Row {
-                scene: bench_scene.spec.clone(),
-                objects: bench_scene.scene.objects.len(),
-                accel: cell.accel,
-                width: cell.width,
-                height: cell.height,
-                spp: cell.spp,
-                primary_rays: cell.primary_rays(),
-                outcome,
-            });
+            let mut options = bench_scene.build.clone();
+            options.beam.time_phases = timed;
+            let (settings, grid) = &prepared[i];
+            let run = pool
+                .install(|| self.run_once(&bench_scene.scene, cell, settings, grid, &options))
+                .map_err(|source| BenchError::Camera {
+                    scene: bench_scene.spec.clone(),
+                    source,
+                })?;
+            match timed {
+                false => runs[i].push(run),
+                true => phases[i] = Some(run.stats.beam.phase_shares()),
+            }
+            work_done += cell.primary_rays();
         }
+        let rows = cells
+            .iter()
+            .zip(skips)
+            .zip(runs.into_iter().zip(phases))
+            .map(|((cell, skip), (runs, beam_phases))| {
+                let bench_scene = &self.scenes[cell.scene];
+                Row {
+                    scene: bench_scene.spec.clone(),
+                    objects: bench_scene.scene.objects.len(),
+                    accel: cell.accel,
+                    width: cell.width,
+                    height: cell.height,
+                    spp: cell.spp,
+                    primary_rays: cell.primary_rays(),
+                    outcome: match skip {
+                        Some(reason) => Outcome::Skipped(reason),
+                        None => Outcome::Measured(Box::new(measurement(&runs, beam_phases))),
+                    },
+                }
+            })
+            .collect();
         Ok(BenchResults {
             meta: self.meta(),
             rows,
         })
-    }
-
-    /// How many runs `cell` takes: none when skipped, the repeats, and one
-    /// more for a beam cell's phase timing.
-    fn runs(&self, cell: &Cell) -> u32 {
-        match (self.skip_reason(cell), cell.accel) {
-            (Some(_), _) => 0,
-            (None, AccelKind::Beam) => self.config.repeats + 1,
-            (None, _) => self.config.repeats,
-        }
     }
 
     fn meta(&self) -> Meta {
@@ -548,7 +587,8 @@ impl Bench {
         }
     }
 
-    fn measure(&self, cell: &Cell, pool: &rayon::ThreadPool) -> Result<Measurement, BenchError> {
+    /// The render settings and sample grid of `cell`.
+    fn prepare(&self, cell: &Cell) -> Result<(RenderSettings, SampleGrid), BenchError> {
         let bench_scene = &self.scenes[cell.scene];
         let settings = RenderSettings {
             width: cell.width,
@@ -559,42 +599,14 @@ impl Bench {
             tile_pixels: self.config.tile_pixels,
             show: None,
         };
-        let camera_error = |source| BenchError::Camera {
-            scene: bench_scene.spec.clone(),
-            source,
-        };
-        let grid = settings
-            .sample_grid(&bench_scene.scene)
-            .map_err(camera_error)?;
-        let run = |options: &BuildOptions| {
-            pool.install(|| self.run_once(&bench_scene.scene, cell, &settings, &grid, options))
-                .map_err(camera_error)
-        };
-        let runs = (0..self.config.repeats)
-            .map(|_| run(&bench_scene.build))
-            .collect::<Result<Vec<Run>, BenchError>>()?;
-        let beam_phases = match cell.accel {
-            AccelKind::Beam => {
-                let mut timed = bench_scene.build.clone();
-                timed.beam.time_phases = true;
-                Some(run(&timed)?.stats.beam.phase_shares())
-            }
-            _ => None,
-        };
-        let spread = |f: fn(&Run) -> f64| Spread::of(&runs.iter().map(f).collect::<Vec<_>>());
-        let first = &runs[0];
-        Ok(Measurement {
-            repeats: self.config.repeats,
-            build: spread(|r| r.build),
-            primary: spread(|r| r.primary),
-            shading: first
-                .shading
-                .map(|_| spread(|r| r.shading.unwrap_or(f64::NAN))),
-            total: spread(|r| r.total),
-            stats: first.stats,
-            beam_phases,
-            structure: first.structure.clone(),
-        })
+        let grid =
+            settings
+                .sample_grid(&bench_scene.scene)
+                .map_err(|source| BenchError::Camera {
+                    scene: bench_scene.spec.clone(),
+                    source,
+                })?;
+        Ok((settings, grid))
     }
 
     /// Builds `cell`'s accelerator and renders (or traces primary rays).
@@ -627,6 +639,24 @@ impl Bench {
             stats,
             structure: accel.structure(),
         })
+    }
+}
+
+/// A measured cell from its timed runs (at least one) and its phase shares.
+fn measurement(runs: &[Run], beam_phases: Option<[(&'static str, f64); 4]>) -> Measurement {
+    let spread = |f: fn(&Run) -> f64| Spread::of(&runs.iter().map(f).collect::<Vec<_>>());
+    let first = &runs[0];
+    Measurement {
+        repeats: runs.len() as u32,
+        build: spread(|r| r.build),
+        primary: spread(|r| r.primary),
+        shading: first
+            .shading
+            .map(|_| spread(|r| r.shading.unwrap_or(f64::NAN))),
+        total: spread(|r| r.total),
+        stats: first.stats,
+        beam_phases,
+        structure: first.structure.clone(),
     }
 }
 
