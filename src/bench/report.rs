@@ -416,11 +416,18 @@ fn time_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
         .collect();
     let mut heading = vec!["method".to_string()];
     heading.extend(resolutions.iter().map(|(w, h)| format!("{w}x{h}")));
+    let ratio_heading = heading.clone();
+    heading.push("slope (s per million rays)".into());
     let mut times = Vec::new();
     let mut ratios = Vec::new();
     for &accel in &accels {
         let mut t = vec![method_label(accel)];
         let mut r = vec![method_label(accel)];
+        let points: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|row| row.accel == accel)
+            .filter_map(|row| Some((row.primary_rays as f64 / 1e6, row.measured()?.time().median)))
+            .collect();
         for (&res, fastest) in resolutions.iter().zip(&fastest) {
             t.push(match find(accel, res).map(|row| row.measured()) {
                 None => String::new(),
@@ -432,6 +439,7 @@ fn time_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
                 _ => String::new(),
             });
         }
+        t.push(slope(&points).map_or(String::new(), |s| format!("{s:.3}")));
         times.push(t);
         ratios.push(r);
     }
@@ -440,10 +448,25 @@ fn time_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
     } else {
         "Render time (s): build + primary visibility + shading"
     };
-    let _ = writeln!(out, "{what}:\n");
+    let _ = writeln!(
+        out,
+        "{what}; the slope is the least-squares fit of time against primary rays:\n"
+    );
     table(out, &heading, &times);
     let _ = writeln!(out, "Time over the fastest method's at each resolution:\n");
-    table(out, &heading, &ratios);
+    table(out, &ratio_heading, &ratios);
+}
+
+/// The least-squares slope of `points`, `None` with fewer than two
+/// distinct abscissae.
+fn slope(points: &[(f64, f64)]) -> Option<f64> {
+    let n = points.len() as f64;
+    let (mx, my) = points
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p.0 / n, y + p.1 / n));
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (points.len() >= 2 && sxx > 0.0).then(|| sxy / sxx)
 }
 
 /// Phases, counters per primary ray, the beam tracer's counters and the
@@ -536,4 +559,25 @@ fn largest_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
                 .collect(),
         )
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slope_fits_a_line() {
+        assert_eq!(slope(&[(1.0, 3.0), (2.0, 5.0), (3.0, 7.0)]), Some(2.0));
+        assert_eq!(slope(&[(1.0, 3.0)]), None);
+        assert_eq!(slope(&[(1.0, 3.0), (1.0, 4.0)]), None);
+    }
+
+    #[test]
+    fn seconds_keep_three_digits() {
+        assert_eq!(seconds(0.000123456), "0.000123");
+        assert_eq!(seconds(0.0456), "0.0456");
+        assert_eq!(seconds(0.456), "0.456");
+        assert_eq!(seconds(4.56), "4.56");
+        assert_eq!(seconds(45.6), "45.6");
+    }
 }
