@@ -159,6 +159,11 @@ impl ConvexPolygon {
         self.len += 1;
     }
 
+    /// `(min, max)` corners of the bounding box of the vertices.
+    pub fn bounds(&self) -> (Point, Point) {
+        (self.lo, self.hi)
+    }
+
     pub fn is_empty(&self) -> bool {
         self.len < 3
     }

@@ -49,6 +49,7 @@ use crate::stats::{RayCounters, TraceStats};
 use crate::visibility::{PrimaryVisibility, SampleTrace};
 use convex::{ConvexPolygon, Point};
 use footprint::{can_exit_through, exit_sign, Footprint};
+use std::rc::Rc;
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -88,8 +89,9 @@ impl Default for BeamOptions {
 enum Samples {
     /// Every sample of the tile inside the polygon.
     All,
-    /// These tile slots (all inside the polygon).
-    List(Vec<u32>),
+    /// These tile slots (all inside the polygon), shared by the pieces of a
+    /// beam that did not cut it.
+    List(Rc<Vec<u32>>),
 }
 
 struct Beam {
@@ -309,12 +311,17 @@ impl<'a> BeamTracer<'a> {
         }
     }
 
-    /// Pushes a beam into `leaf` with the part of `samples` inside `polygon`;
-    /// a small section lists its samples, a listed beam shrinks to their
-    /// bounding box, and a beam with no sample is dropped.
-    fn push(&self, t: &mut TileTrace, leaf: NodeId, polygon: ConvexPolygon, samples: &Samples) {
+    /// Pushes a beam into `leaf` with the part of `samples` inside `polygon`
+    /// (all of them when `uncut`: the polygon is the one they were listed
+    /// in); a small section lists its samples, a listed beam shrinks to
+    /// their bounding box, and a beam with no sample is dropped.
+    fn push(&self, t: &mut TileTrace, leaf: NodeId, polygon: ConvexPolygon, samples: &Samples, uncut: bool) {
         let eps = t.eps;
         let list: Vec<u32> = match samples {
+            Samples::List(parent) if uncut => {
+                t.new_beam(leaf, polygon, Samples::List(Rc::clone(parent)));
+                return;
+            }
             Samples::All if polygon.area() >= self.options.list_below_cells * t.cell_area => {
                 t.new_beam(leaf, polygon, Samples::All);
                 return;
@@ -327,11 +334,18 @@ impl<'a> BeamTracer<'a> {
                 t.stats.beam.samples_enumerated += list.len() as u64;
                 list
             }
-            Samples::List(parent) => parent
-                .iter()
-                .copied()
-                .filter(|&s| polygon.contains_widened(t.points[s as usize], eps))
-                .collect(),
+            Samples::List(parent) => {
+                let (lo, hi) = polygon.bounds();
+                let (lo, hi) = ((lo.0 - eps, lo.1 - eps), (hi.0 + eps, hi.1 + eps));
+                parent
+                    .iter()
+                    .copied()
+                    .filter(|&s| {
+                        let p = t.points[s as usize];
+                        lo.0 <= p.0 && p.0 <= hi.0 && lo.1 <= p.1 && p.1 <= hi.1 && polygon.contains_widened(p, eps)
+                    })
+                    .collect()
+            }
         };
         if list.is_empty() || list.len() < self.options.threshold {
             self.hand_off(t, &list, leaf, false, t.next_id);
@@ -341,7 +355,7 @@ impl<'a> BeamTracer<'a> {
         let polygon = polygon.clip_all(
             ConvexPolygon::rectangle(lo.0 - eps, lo.1 - eps, hi.0 + eps, hi.1 + eps).edges(),
         );
-        t.new_beam(leaf, polygon, Samples::List(list));
+        t.new_beam(leaf, polygon, Samples::List(Rc::new(list)));
     }
 
     /// Sends `polygon` into `node` through its face `face` (crossed in
@@ -356,10 +370,11 @@ impl<'a> BeamTracer<'a> {
         sign: f64,
         polygon: ConvexPolygon,
         samples: &Samples,
+        uncut: bool,
     ) {
         let n = self.tree().node(node);
         if n.is_leaf() {
-            self.push(t, node, polygon, samples);
+            self.push(t, node, polygon, samples, uncut);
             return;
         }
         let axis_bit = 1usize << face.axis();
@@ -371,7 +386,8 @@ impl<'a> BeamTracer<'a> {
                 Footprint::new(&t.grid.camera, &bounds, face, sign).clip_to_rectangle(&polygon);
             if !piece.is_empty() {
                 pieces += 1;
-                self.enter(t, child, face, sign, piece, samples);
+                let uncut = uncut && piece == polygon;
+                self.enter(t, child, face, sign, piece, samples, uncut);
             }
         }
         t.stats.beam.splits += (pieces as u64).saturating_sub(1);
@@ -386,7 +402,7 @@ impl<'a> BeamTracer<'a> {
         let root = self.tree().root();
         if root.bounds.contains(camera.eye) {
             let leaf = self.tree().leaf_at_point(camera.eye);
-            self.push(t, leaf, screen, &Samples::All);
+            self.push(t, leaf, screen, &Samples::All, false);
             return;
         }
         for face in Face::ALL {
@@ -402,7 +418,7 @@ impl<'a> BeamTracer<'a> {
             let sign = -exit_sign(face);
             let piece = Footprint::new(&t.grid.camera, &root.bounds, face, sign).clip(&screen);
             if !piece.is_empty() {
-                self.enter(t, 0, face, sign, piece, &Samples::All);
+                self.enter(t, 0, face, sign, piece, &Samples::All, false);
             }
         }
     }
@@ -420,7 +436,7 @@ impl<'a> BeamTracer<'a> {
                 t.stats.beam.samples_enumerated += found.len() as u64;
                 found
             }
-            Samples::List(list) => list,
+            Samples::List(list) => Rc::try_unwrap(list).unwrap_or_else(|shared| (*shared).clone()),
         };
         stop_timer(timer, &mut t.stats.beam.enumeration_nanos);
         let timer = t.timer(&self.options);
@@ -641,7 +657,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
                     self.hand_off(&mut t, &unfinished, leaf, true, id);
                     continue;
                 }
-                Samples::List(unfinished)
+                Samples::List(Rc::new(unfinished))
             } else {
                 t.stats.primary.empty_leaves_visited += 1;
                 beam.samples
@@ -655,8 +671,9 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 if piece.is_empty() {
                     continue;
                 }
+                let uncut = piece == polygon;
                 match self.neighbour(leaf, face, t.stats) {
-                    Some(next) => self.enter(&mut t, next, face.opposite(), sign, piece, &samples),
+                    Some(next) => self.enter(&mut t, next, face.opposite(), sign, piece, &samples, uncut),
                     None if t.traces.is_some() => self.mark_leaving(&mut t, &piece, &samples, id),
                     None => {}
                 }
