@@ -65,7 +65,11 @@ pub enum BeamNeighbours {
 /// Beam tracer options.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamOptions {
-    /// Below this many unfinished samples after an occupied leaf, trace them one by one.
+    /// Below this many unfinished samples after an occupied leaf, trace them
+    /// one by one. Default 32, chosen by instruction counts (callgrind) of
+    /// primary visibility at 320x240 over balls-4, teapot-6 and the paper's
+    /// two scenes for thresholds 1, 4, 8, 32 and 10^6: 32 is best or within
+    /// 3% of best on each (see the README).
     pub threshold: usize,
     pub neighbours: BeamNeighbours,
     /// A beam whose section is smaller than this many sample cells lists its samples.
@@ -77,7 +81,7 @@ pub struct BeamOptions {
 impl Default for BeamOptions {
     fn default() -> BeamOptions {
         BeamOptions {
-            threshold: 8,
+            threshold: 32,
             neighbours: BeamNeighbours::Links,
             list_below_cells: 16.0,
             time_phases: false,
