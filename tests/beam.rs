@@ -11,10 +11,12 @@ use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::hits::pixel_hits;
 use octobeam::math::Vec3;
 use octobeam::render::sampling::SampleGrid;
+use octobeam::scene::generate::Generator;
 use octobeam::scene::{nff, Camera, ParseOptions, Scene, View};
 use octobeam::visibility::{PrimaryVisibility, RayByRay};
 use proptest::prelude::*;
 
+#[derive(Clone)]
 struct Case {
     width: u32,
     height: u32,
@@ -136,45 +138,60 @@ impl Rng {
     }
 }
 
-/// Random spheres, quads, triangles and cones, some centred on the planes x, y, z = 0.
+/// Random spheres, quads, triangles and cones, some centred on the planes
+/// x, y, z = 0, with exact duplicates and axis-aligned squares among them.
 fn random_scene(seed: u64, n: usize) -> Scene {
     let mut rng = Rng(seed);
     let mut text = String::from(
         "v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 16 16\nl 5 -5 10\n",
     );
     let p = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
+    let mut previous = String::new();
     for i in 0..n {
         let mut c = rng.point(4.0);
         if i % 5 == 0 {
             c = c.with_axis(i % 3, 0.0);
         }
         let size = rng.range(0.1, 1.2);
-        match i % 4 {
-            0 => text += &format!("s {} {size}\n", p(c)),
-            1 => {
+        let object = match i % 7 {
+            // Exact duplicates and axis-aligned squares: ties in `t` between
+            // objects, and hits exactly on box faces.
+            6 if !previous.is_empty() => previous.clone(),
+            5 => {
+                let (x, y, z) = (c.x, c.y, (c.z * 2.0).round() / 2.0);
+                format!(
+                    "p 4\n{x} {y} {z}\n{} {y} {z}\n{} {} {z}\n{x} {} {z}\n",
+                    x + size,
+                    x + size,
+                    y + size,
+                    y + size
+                )
+            }
+            k if k % 4 == 0 => format!("s {} {size}\n", p(c)),
+            k if k % 4 == 1 => {
                 let (a, b) = (rng.point(size), rng.point(size));
-                text += &format!(
+                format!(
                     "p 4\n{}\n{}\n{}\n{}\n",
                     p(c),
                     p(c + a),
                     p(c + a + b),
                     p(c + b)
-                );
-            }
-            2 => {
-                let (a, b) = (rng.point(size), rng.point(size));
-                text += &format!("p 3\n{}\n{}\n{}\n", p(c), p(c + a), p(c + b));
-            }
-            _ => {
-                text += &format!(
-                    "c {} {} {} {}\n",
-                    p(c),
-                    size * 0.3,
-                    p(c + rng.point(size * 2.0)),
-                    size * 0.1
                 )
             }
-        }
+            k if k % 4 == 2 => {
+                let (a, b) = (rng.point(size), rng.point(size));
+                format!("p 3\n{}\n{}\n{}\n", p(c), p(c + a), p(c + b))
+            }
+            _ => format!(
+                "c {} {} {} {}\n",
+                p(c),
+                size * 0.3,
+                p(c + rng.point(size * 2.0)),
+                size * 0.1
+            ),
+        };
+        text += &object;
+        previous = object;
     }
     nff::parse(text.as_bytes(), "<random>", &ParseOptions { lenient: true }).unwrap()
 }
@@ -315,10 +332,10 @@ fn thresholds_zero_one_and_huge_and_neighbour_finders() {
     }
 }
 
-#[test]
-fn every_spd_scene_at_several_resolutions_and_sampling_patterns() {
-    let (t, b) = defaults();
-    let cases = [
+/// Resolutions (square and not) and sampling patterns (1, 4 and 16 spp,
+/// regular and jittered) every scene is checked at.
+fn sampling_cases() -> [Case; 6] {
+    [
         Case {
             width: 33,
             height: 33,
@@ -355,7 +372,13 @@ fn every_spd_scene_at_several_resolutions_and_sampling_patterns() {
             spp: 16,
             jitter: Some(9),
         },
-    ];
+    ]
+}
+
+#[test]
+fn every_spd_scene_at_several_resolutions_and_sampling_patterns() {
+    let (t, b) = defaults();
+    let cases = sampling_cases();
     for name in [
         "balls-4",
         "gears-4",
@@ -403,4 +426,37 @@ fn same_hits_for_any_thread_count() {
         runs[0] == bits(&pixel_hits(&g, &RayByRay { accel: &*brute })),
         "beam hits differ from brute force"
     );
+}
+
+#[test]
+fn both_paper_scenes_at_several_resolutions_and_build_rules() {
+    let paper_rule = OctreeOptions {
+        max_objects: 2,
+        ..OctreeOptions::default()
+    };
+    for generator in Generator::all() {
+        for seed in [1, 2] {
+            let scene = generator.scene(seed).unwrap();
+            let mut cases = sampling_cases().to_vec();
+            cases.push(Case {
+                width: 64,
+                height: 48,
+                spp: 1,
+                jitter: None,
+            });
+            for (i, case) in cases.iter().enumerate() {
+                for tree in [OctreeOptions::default(), paper_rule] {
+                    let what = format!("{} seed {seed} case {i} {tree:?}", generator.name());
+                    assert_beam_exact(
+                        &scene,
+                        &scene.view,
+                        case,
+                        tree,
+                        BeamOptions::default(),
+                        &what,
+                    );
+                }
+            }
+        }
+    }
 }

@@ -189,7 +189,14 @@ fn random_scene(seed: u64, n: usize) -> String {
     let mut rng = Rng(seed);
     let mut text = String::from(CAMERA);
     text += "l 5 -5 10\n";
+    let mut previous = String::new();
     for i in 0..n {
+        if i % 9 == 8 {
+            // An exact copy of the previous object: every hit on it ties.
+            text += &previous.clone();
+            continue;
+        }
+        let before = text.len();
         let mut centre = rng.point(4.0);
         if i % 5 == 0 {
             centre = centre.with_axis(i % 3, 0.0);
@@ -232,6 +239,7 @@ fn random_scene(seed: u64, n: usize) -> String {
                 );
             }
         }
+        previous = text[before..].to_string();
     }
     text
 }

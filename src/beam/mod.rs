@@ -319,7 +319,14 @@ impl<'a> BeamTracer<'a> {
     /// (all of them when `uncut`: the polygon is the one they were listed
     /// in); a small section lists its samples, a listed beam shrinks to
     /// their bounding box, and a beam with no sample is dropped.
-    fn push(&self, t: &mut TileTrace, leaf: NodeId, polygon: ConvexPolygon, samples: &Samples, uncut: bool) {
+    fn push(
+        &self,
+        t: &mut TileTrace,
+        leaf: NodeId,
+        polygon: ConvexPolygon,
+        samples: &Samples,
+        uncut: bool,
+    ) {
         let eps = t.eps;
         let list: Vec<u32> = match samples {
             Samples::List(parent) if uncut => {
@@ -346,7 +353,11 @@ impl<'a> BeamTracer<'a> {
                     .copied()
                     .filter(|&s| {
                         let p = t.points[s as usize];
-                        lo.0 <= p.0 && p.0 <= hi.0 && lo.1 <= p.1 && p.1 <= hi.1 && polygon.contains_widened(p, eps)
+                        lo.0 <= p.0
+                            && p.0 <= hi.0
+                            && lo.1 <= p.1
+                            && p.1 <= hi.1
+                            && polygon.contains_widened(p, eps)
                     })
                     .collect()
             }
@@ -677,7 +688,9 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 }
                 let uncut = piece == polygon;
                 match self.neighbour(leaf, face, t.stats) {
-                    Some(next) => self.enter(&mut t, next, face.opposite(), sign, piece, &samples, uncut),
+                    Some(next) => {
+                        self.enter(&mut t, next, face.opposite(), sign, piece, &samples, uncut)
+                    }
                     None if t.traces.is_some() => self.mark_leaving(&mut t, &piece, &samples, id),
                     None => {}
                 }
