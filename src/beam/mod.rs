@@ -373,8 +373,7 @@ impl<'a> BeamTracer<'a> {
         t.new_beam(leaf, polygon, Samples::List(Rc::new(list)));
     }
 
-    /// Sends `polygon` into `node` through its face `face` (crossed in
-    /// direction `sign`): to the node itself if it is a leaf, else, level by
+    /// Sends `polygon` into `node` through its face `face`: to the node itself if it is a leaf, else, level by
     /// level, into the children on that face whose face rectangle the beam
     /// meets (a split when it meets several).
     fn enter(
@@ -382,11 +381,12 @@ impl<'a> BeamTracer<'a> {
         t: &mut TileTrace,
         node: NodeId,
         face: Face,
-        sign: f64,
         polygon: ConvexPolygon,
         samples: &Samples,
         uncut: bool,
     ) {
+        // Entering through `face`, the rays move away from it.
+        let sign = -exit_sign(face);
         let n = self.tree().node(node);
         if n.is_leaf() {
             self.push(t, node, polygon, samples, uncut);
@@ -402,7 +402,7 @@ impl<'a> BeamTracer<'a> {
             if !piece.is_empty() {
                 pieces += 1;
                 let uncut = uncut && piece == polygon;
-                self.enter(t, child, face, sign, piece, samples, uncut);
+                self.enter(t, child, face, piece, samples, uncut);
             }
         }
         t.stats.beam.splits += (pieces as u64).saturating_sub(1);
@@ -433,7 +433,7 @@ impl<'a> BeamTracer<'a> {
             let sign = -exit_sign(face);
             let piece = Footprint::new(&t.grid.camera, &root.bounds, face, sign).clip(&screen);
             if !piece.is_empty() {
-                self.enter(t, 0, face, sign, piece, &Samples::All, false);
+                self.enter(t, 0, face, piece, &Samples::All, false);
             }
         }
     }
@@ -688,9 +688,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 }
                 let uncut = piece == polygon;
                 match self.neighbour(leaf, face, t.stats) {
-                    Some(next) => {
-                        self.enter(&mut t, next, face.opposite(), sign, piece, &samples, uncut)
-                    }
+                    Some(next) => self.enter(&mut t, next, face.opposite(), piece, &samples, uncut),
                     None if t.traces.is_some() => self.mark_leaving(&mut t, &piece, &samples, id),
                     None => {}
                 }
