@@ -14,6 +14,7 @@
 //! - [`beam`]: the beam tracer: primary rays in beams through the octree.
 //! - [`render`]: Whitted shading, sampling, tiles, image output.
 //! - [`hits`]: the first-hit dump for cross-checking renderers.
+//! - [`random`]: the seeded generator.
 //! - [`stats`]: per-thread counters.
 //!
 //! ```
@@ -33,6 +34,7 @@ pub mod beam;
 pub mod geometry;
 pub mod hits;
 pub mod math;
+pub mod random;
 pub mod render;
 pub mod scene;
 pub mod stats;

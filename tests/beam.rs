@@ -10,6 +10,7 @@ use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Hit, Secondary
 use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::hits::pixel_hits;
 use octobeam::math::Vec3;
+use octobeam::random::SplitMix64;
 use octobeam::render::sampling::SampleGrid;
 use octobeam::scene::generate::Generator;
 use octobeam::scene::{nff, Camera, ParseOptions, Scene, View};
@@ -114,41 +115,17 @@ fn defaults() -> (OctreeOptions, BeamOptions) {
     (TREE, BeamOptions::default())
 }
 
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-
-    fn point(&mut self, half: f64) -> Vec3 {
-        Vec3::new(
-            self.range(-half, half),
-            self.range(-half, half),
-            self.range(-half, half),
-        )
-    }
-}
-
 /// Random spheres, quads, triangles and cones, some centred on the planes
 /// x, y, z = 0, with exact duplicates and axis-aligned squares among them.
 fn random_scene(seed: u64, n: usize) -> Scene {
-    let mut rng = Rng(seed);
+    let mut rng = SplitMix64(seed);
     let mut text = String::from(
         "v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 16 16\nl 5 -5 10\n",
     );
     let p = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
     let mut previous = String::new();
     for i in 0..n {
-        let mut c = rng.point(4.0);
+        let mut c = rng.in_cube(4.0);
         if i % 5 == 0 {
             c = c.with_axis(i % 3, 0.0);
         }
@@ -169,7 +146,7 @@ fn random_scene(seed: u64, n: usize) -> Scene {
             }
             k if k % 4 == 0 => format!("s {} {size}\n", p(c)),
             k if k % 4 == 1 => {
-                let (a, b) = (rng.point(size), rng.point(size));
+                let (a, b) = (rng.in_cube(size), rng.in_cube(size));
                 format!(
                     "p 4\n{}\n{}\n{}\n{}\n",
                     p(c),
@@ -179,14 +156,14 @@ fn random_scene(seed: u64, n: usize) -> Scene {
                 )
             }
             k if k % 4 == 2 => {
-                let (a, b) = (rng.point(size), rng.point(size));
+                let (a, b) = (rng.in_cube(size), rng.in_cube(size));
                 format!("p 3\n{}\n{}\n{}\n", p(c), p(c + a), p(c + b))
             }
             _ => format!(
                 "c {} {} {} {}\n",
                 p(c),
                 size * 0.3,
-                p(c + rng.point(size * 2.0)),
+                p(c + rng.in_cube(size * 2.0)),
                 size * 0.1
             ),
         };
@@ -215,9 +192,9 @@ proptest! {
     fn generated_scenes_and_cameras(seed in any::<u64>(), n in 1usize..80, eye_inside in any::<bool>(),
                                     angle in 5.0f64..150.0, max_objects in 1usize..6, threshold in 0usize..20) {
         let scene = random_scene(seed, n);
-        let mut rng = Rng(seed ^ 99);
-        let from = if eye_inside { rng.point(3.0) } else { rng.point(3.0).normalize() * 14.0 };
-        let v = view(from, rng.point(2.0), rng.point(1.0) + Vec3::new(0.0, 0.0, 0.01), angle);
+        let mut rng = SplitMix64(seed ^ 99);
+        let from = if eye_inside { rng.in_cube(3.0) } else { rng.in_cube(3.0).normalize() * 14.0 };
+        let v = view(from, rng.in_cube(2.0), rng.in_cube(1.0) + Vec3::new(0.0, 0.0, 0.01), angle);
         prop_assume!(Camera::from_view(&v).is_ok());
         let tree = OctreeOptions { max_objects, max_depth: 8, exact_overlap: seed % 3 == 0 };
         let beam = BeamOptions {

@@ -9,6 +9,7 @@
 use octobeam::accel::octree::{Octree, OctreeOptions};
 use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Grid, Hit, InsertionOrder};
 use octobeam::math::{Aabb, Ray, Vec3};
+use octobeam::random::SplitMix64;
 use octobeam::render::sampling::SampleGrid;
 use octobeam::scene::generate::Generator;
 use octobeam::scene::{nff, Camera, ParseOptions, Scene};
@@ -149,44 +150,10 @@ fn parse(text: &str) -> Scene {
 
 const CAMERA: &str = "v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 16 16\n";
 
-/// A small deterministic generator (SplitMix64) for scenes and rays.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-
-    fn point(&mut self, half: f64) -> Vec3 {
-        Vec3::new(
-            self.range(-half, half),
-            self.range(-half, half),
-            self.range(-half, half),
-        )
-    }
-
-    fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = self.point(1.0);
-            if v.length() > 0.1 && v.length() <= 1.0 {
-                return v.normalize();
-            }
-        }
-    }
-}
-
 /// NFF text of `n` random spheres, polygons (some concave), patches and cones,
 /// some snapped onto the planes x, y, z = 0 where octrees and grids split.
 fn random_scene(seed: u64, n: usize) -> String {
-    let mut rng = Rng(seed);
+    let mut rng = SplitMix64(seed);
     let mut text = String::from(CAMERA);
     text += "l 5 -5 10\n";
     let mut previous = String::new();
@@ -197,7 +164,7 @@ fn random_scene(seed: u64, n: usize) -> String {
             continue;
         }
         let before = text.len();
-        let mut centre = rng.point(4.0);
+        let mut centre = rng.in_cube(4.0);
         if i % 5 == 0 {
             centre = centre.with_axis(i % 3, 0.0);
         }
@@ -206,7 +173,7 @@ fn random_scene(seed: u64, n: usize) -> String {
         match i % 4 {
             0 => text += &format!("s {} {}\n", p(centre), size),
             1 => {
-                let (a, b) = (rng.unit() * size, rng.unit() * size);
+                let (a, b) = (rng.direction() * size, rng.direction() * size);
                 text += &format!(
                     "p 4\n{}\n{}\n{}\n{}\n",
                     p(centre),
@@ -216,7 +183,7 @@ fn random_scene(seed: u64, n: usize) -> String {
                 );
             }
             2 => {
-                let (a, b) = (rng.unit() * size, rng.unit() * size);
+                let (a, b) = (rng.direction() * size, rng.direction() * size);
                 let n = a.cross(b);
                 text += &format!(
                     "pp 3\n{} {}\n{} {}\n{} {}\n",
@@ -229,13 +196,13 @@ fn random_scene(seed: u64, n: usize) -> String {
                 );
             }
             _ => {
-                let apex = centre + rng.unit() * size * 2.0;
+                let apex = centre + rng.direction() * size * 2.0;
                 text += &format!(
                     "c {} {} {} {}\n",
                     p(centre),
                     size * 0.5,
                     p(apex),
-                    size * rng.next() * 0.5
+                    size * rng.unit() * 0.5
                 );
             }
         }
@@ -245,11 +212,11 @@ fn random_scene(seed: u64, n: usize) -> String {
 }
 
 fn random_rays(seed: u64, count: usize, half: f64) -> Vec<Ray> {
-    let mut rng = Rng(seed ^ 0xabcdef);
+    let mut rng = SplitMix64(seed ^ 0xabcdef);
     (0..count)
         .map(|i| {
-            let origin = rng.point(half);
-            let dir = rng.unit();
+            let origin = rng.in_cube(half);
+            let dir = rng.direction();
             let t_max = if i % 3 == 0 {
                 rng.range(0.5, 10.0)
             } else {
@@ -490,9 +457,9 @@ fn ties_go_to_the_lower_index_across_cells() {
     let mut text = format!(
         "{CAMERA}p 4\n0.25 0.25 0\n1.5 0.25 0\n1.5 1.5 0\n0.25 1.5 0\np 4\n-4 -4 0\n4 -4 0\n4 4 0\n-4 4 0\n"
     );
-    let mut rng = Rng(5);
+    let mut rng = SplitMix64(5);
     for _ in 0..40 {
-        let c = rng.point(4.0);
+        let c = rng.in_cube(4.0);
         text += &format!("s {} {} {} 0.2\n", c.x, c.y, c.z);
     }
     let scene = parse(&text);

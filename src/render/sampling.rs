@@ -9,6 +9,7 @@
 //! [`SampleGrid::screen_point`] for a sample's position.
 
 use crate::math::Ray;
+use crate::random::mix;
 use crate::scene::Camera;
 
 #[derive(Clone, Debug)]
@@ -87,9 +88,9 @@ impl SampleGrid {
         match self.jitter_seed {
             None => (0.5, 0.5),
             Some(seed) => {
-                let h = splitmix64(seed ^ splitmix64(((a as u64) << 32) | b as u64));
+                let h = mix(seed ^ mix(((a as u64) << 32) | b as u64));
                 let unit = |bits: u64| (bits >> 11) as f64 / (1u64 << 53) as f64;
-                (unit(h), unit(splitmix64(h)))
+                (unit(h), unit(mix(h)))
             }
         }
     }
@@ -124,14 +125,6 @@ impl SampleGrid {
         }
         tiles
     }
-}
-
-/// Steele, Lea & Flood's SplitMix64 finaliser: a fast, well-mixed hash.
-fn splitmix64(mut x: u64) -> u64 {
-    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
 }
 
 #[cfg(test)]

@@ -23,6 +23,7 @@
 
 use super::{nff, ParseError, ParseOptions, Scene};
 use crate::math::{Aabb, Vec3};
+use crate::random::SplitMix64;
 use std::fmt::Write;
 
 /// A generated scene, by the name the command line uses.
@@ -81,58 +82,6 @@ impl Generator {
     pub fn scene(&self, seed: u64) -> Result<Scene, ParseError> {
         let name = format!("{}:{seed}", self.name());
         nff::parse(self.nff(seed).as_bytes(), &name, &ParseOptions::default())
-    }
-}
-
-/// SplitMix64 (Steele, Lea & Flood 2014).
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`.
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-
-    /// Uniform in the cube `[-half, half]^3`.
-    fn in_cube(&mut self, half: f64) -> Vec3 {
-        Vec3::new(
-            self.range(-half, half),
-            self.range(-half, half),
-            self.range(-half, half),
-        )
-    }
-
-    /// Uniform in the ball of radius `r`.
-    fn in_ball(&mut self, r: f64) -> Vec3 {
-        loop {
-            let p = self.in_cube(1.0);
-            if p.length_squared() <= 1.0 {
-                return p * r;
-            }
-        }
-    }
-
-    /// A uniform random unit vector.
-    fn direction(&mut self) -> Vec3 {
-        loop {
-            let p = self.in_cube(1.0);
-            let l = p.length();
-            if l > 0.1 && l <= 1.0 {
-                return p / l;
-            }
-        }
     }
 }
 

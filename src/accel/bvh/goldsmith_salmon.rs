@@ -27,6 +27,7 @@
 use super::{reference_boxes, validate, BvhReport, Contents, Hierarchy};
 use crate::geometry::Primitive;
 use crate::math::Aabb;
+use crate::random::SplitMix64;
 
 /// The order in which the Goldsmith–Salmon build inserts the objects.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -152,16 +153,9 @@ impl Hierarchy for GoldsmithSalmonBvh<'_> {
 fn insertion_sequence(n: usize, order: InsertionOrder) -> Vec<u32> {
     let mut sequence: Vec<u32> = (0..n as u32).collect();
     if let InsertionOrder::Shuffled { seed } = order {
-        let mut state = seed;
+        let mut rng = SplitMix64(seed);
         for i in (1..n).rev() {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            z ^= z >> 31;
-            // A uniform index in 0..=i by multiply-and-shift.
-            let j = ((z as u128 * (i as u128 + 1)) >> 64) as usize;
-            sequence.swap(i, j);
+            sequence.swap(i, rng.below(i + 1));
         }
     }
     sequence

@@ -373,45 +373,25 @@ fn validate<H: Hierarchy>(h: &H, boxes: &[Aabb]) -> BvhReport {
 mod tests {
     use super::*;
     use crate::accel::Accelerator;
+    use crate::random::SplitMix64;
     use crate::scene::{nff, ParseOptions, Scene};
-
-    /// A small deterministic generator (SplitMix64) for the tests' scenes and rays.
-    struct Rng(u64);
-
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-
-        fn point(&mut self, half: f64) -> Vec3 {
-            Vec3::new(
-                (self.next() * 2.0 - 1.0) * half,
-                (self.next() * 2.0 - 1.0) * half,
-                (self.next() * 2.0 - 1.0) * half,
-            )
-        }
-    }
 
     /// A scene of `n` random spheres and triangles, a third of them snapped
     /// onto the planes x, y, z = 0.
     pub(super) fn random_scene(seed: u64, n: usize) -> Scene {
-        let mut rng = Rng(seed);
+        let mut rng = SplitMix64(seed);
         let mut text =
             String::from("v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 8 8\n");
         for i in 0..n {
-            let mut c = rng.point(4.0);
+            let mut c = rng.in_cube(4.0);
             if i % 3 == 0 {
                 c = c.with_axis(i % 3, 0.0);
             }
-            let r = 0.05 + rng.next();
+            let r = 0.05 + rng.unit();
             if i % 2 == 0 {
                 text += &format!("s {} {} {} {r}\n", c.x, c.y, c.z);
             } else {
-                let (a, b) = (c + rng.point(r), c + rng.point(r));
+                let (a, b) = (c + rng.in_cube(r), c + rng.in_cube(r));
                 text += &format!(
                     "p 3\n{} {} {}\n{} {} {}\n{} {} {}\n",
                     c.x, c.y, c.z, a.x, a.y, a.z, b.x, b.y, b.z
@@ -429,10 +409,10 @@ mod tests {
 
     #[test]
     fn box_test_agrees_with_aabb_slab() {
-        let mut rng = Rng(7);
+        let mut rng = SplitMix64(7);
         let boxes: Vec<Aabb> = (0..50)
             .map(|_| {
-                let (a, b) = (rng.point(2.0), rng.point(2.0));
+                let (a, b) = (rng.in_cube(2.0), rng.in_cube(2.0));
                 Aabb::new(a.min(b), a.max(b))
             })
             .chain([
@@ -442,9 +422,9 @@ mod tests {
             .collect();
         let mut rays = vec![];
         for _ in 0..200 {
-            let d = rng.point(1.0);
+            let d = rng.in_cube(1.0);
             if d.length() > 0.0 {
-                rays.push(Ray::new(rng.point(3.0), d, 0.0, 1.0 + 5.0 * rng.next()));
+                rays.push(Ray::new(rng.in_cube(3.0), d, 0.0, 1.0 + 5.0 * rng.unit()));
             }
         }
         // Axis-parallel rays on the face planes of the unit box.
@@ -493,11 +473,11 @@ mod tests {
     fn hit_points_lie_strictly_inside_reference_boxes() {
         for scene in [random_scene(3, 80), axis_aligned_squares()] {
             let boxes = reference_boxes(&scene.objects);
-            let mut rng = Rng(11);
+            let mut rng = SplitMix64(11);
             let mut hits = 0;
             for _ in 0..4000 {
-                let target = rng.point(4.0);
-                let origin = rng.point(8.0);
+                let target = rng.in_cube(4.0);
+                let origin = rng.in_cube(8.0);
                 if (target - origin).length() == 0.0 {
                     continue;
                 }
@@ -558,11 +538,11 @@ mod tests {
         let gs_shuffled = GoldsmithSalmonBvh::new(objects, InsertionOrder::Shuffled { seed: 3 });
         let sah = SahBvh::new(objects, 16);
         let methods: [&dyn Accelerator; 3] = [&gs_file, &gs_shuffled, &sah];
-        let mut rng = Rng(5);
+        let mut rng = SplitMix64(5);
         let mut c = RayCounters::default();
         let mut hits = 0;
         for _ in 0..3000 {
-            let (origin, target) = (rng.point(8.0), rng.point(4.0));
+            let (origin, target) = (rng.in_cube(8.0), rng.in_cube(4.0));
             if (target - origin).length() == 0.0 {
                 continue;
             }
