@@ -477,7 +477,7 @@ impl<'a> BeamTracer<'a> {
             };
             let object = &self.objects[o as usize];
             for &s in &fresh {
-                if !rect.contains(t.points[s], t.eps) {
+                if !rect.contains(t.points[s]) {
                     continue;
                 }
                 t.stats.primary.intersection_tests += 1;
@@ -558,15 +558,9 @@ struct ScreenRectangle {
 }
 
 impl ScreenRectangle {
-    /// Whether `p` is in the rectangle grown by `eps` relative to its size
-    /// of coordinates.
     #[inline]
-    fn contains(&self, p: Point, eps: f64) -> bool {
-        let grow = eps * (1.0 + p.0.abs().max(p.1.abs()));
-        self.min.0 - grow <= p.0
-            && p.0 <= self.max.0 + grow
-            && self.min.1 - grow <= p.1
-            && p.1 <= self.max.1 + grow
+    fn contains(&self, p: Point) -> bool {
+        self.min.0 <= p.0 && p.0 <= self.max.0 && self.min.1 <= p.1 && p.1 <= self.max.1
     }
 }
 
@@ -578,9 +572,8 @@ fn same_camera(a: &Camera, b: &Camera) -> bool {
     bits(a) == bits(b)
 }
 
-/// The screen rectangle holding the projection of `bounds` (the whole
-/// screen when the box reaches the eye plane); membership tests grow it by
-/// the beam tolerance.
+/// The screen rectangle holding the projection of `bounds`, grown by a
+/// relative 10^-9 (the whole screen when the box reaches the eye plane).
 fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
     let everything = ScreenRectangle {
         min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
@@ -600,7 +593,12 @@ fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
         }
     }
     let (min, max) = bounding_box(corners.into_iter());
-    ScreenRectangle { min, max }
+    // Far above the rounding of the projections, like the beams' tolerance.
+    let grow = 1e-9 * (1.0 + min.0.abs().max(min.1.abs()).max(max.0.abs()).max(max.1.abs()));
+    ScreenRectangle {
+        min: (min.0 - grow, min.1 - grow),
+        max: (max.0 + grow, max.1 + grow),
+    }
 }
 
 impl Accelerator for BeamTracer<'_> {
