@@ -594,7 +594,14 @@ fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
     }
     let (min, max) = bounding_box(corners.into_iter());
     // Far above the rounding of the projections, like the beams' tolerance.
-    let grow = 1e-9 * (1.0 + min.0.abs().max(min.1.abs()).max(max.0.abs()).max(max.1.abs()));
+    let grow = 1e-9
+        * (1.0
+            + min
+                .0
+                .abs()
+                .max(min.1.abs())
+                .max(max.0.abs())
+                .max(max.1.abs()));
     ScreenRectangle {
         min: (min.0 - grow, min.1 - grow),
         max: (max.0 + grow, max.1 + grow),

@@ -6,7 +6,8 @@
 //! and each candidate's exact screen point is then tested against the polygon
 //! grown by `eps`. For the regular pattern a row's samples share one `y`; for
 //! the jittered pattern a row is a band of cells, and the interval is taken
-//! over the whole band. Invariant: exactly the tile's samples whose screen
+//! over the whole band. Candidates well inside a regular row's cut skip the
+//! per-point test. Invariant: exactly the tile's samples whose screen
 //! point lies in the grown polygon are reported, each once, row by row.
 
 use super::convex::{ConvexPolygon, Point};
@@ -72,9 +73,20 @@ pub fn for_each_sample(
             tile.a0,
             tile.a1 - 1,
         );
+        // On a regular row the polygon's own cut at the row's y holds its
+        // points for sure (shrunk by half the tolerance for rounding); only
+        // the candidates near its ends need the full test.
+        let sure = if jittered {
+            None
+        } else {
+            polygon
+                .x_range_in_band(band_lo, band_hi)
+                .map(|(lo, hi)| (lo + eps / 2.0, hi - eps / 2.0))
+        };
         for a in first..=last {
             let point = grid.screen_point(a, b);
-            if polygon.contains_widened(point, eps) {
+            let surely_inside = sure.is_some_and(|(lo, hi)| lo < point.0 && point.0 < hi);
+            if surely_inside || polygon.contains_widened(point, eps) {
                 visit(a, b, point);
             }
         }
