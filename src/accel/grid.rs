@@ -7,9 +7,14 @@
 //! resolution gives about `lambda * N` cells for `N` objects: the cells are
 //! as close to cubes as the box allows (per-axis counts proportional to the
 //! box's extents, an axis too thin for one cell getting one), and
-//! `lambda` = [`DEFAULT_LAMBDA`], chosen by measurement (the primary and
-//! shadow render time at 256x256 of balls-4, teapot-6, gears-4 and
-//! paper-random for lambda in {1, 2, 4, 8, 16}; `/work/notes/issue3.md`).
+//! `lambda` = [`DEFAULT_LAMBDA`], chosen by measurement (`/work/notes/issue3.md`,
+//! `bench/sweep_lambda_final.py`): balls-4, teapot-6, gears-4, paper-random
+//! and paper-cluster at 512x512 with primary and shadow rays, lambda in
+//! {1, 2, 4, 8, 16, 32}, the least process CPU time of seven interleaved
+//! runs over the scene's best, summed: 6.21, 5.56, 5.53, 5.72, 6.36, 7.40.
+//! The optimum is flat from 2 to 8; coarse grids lose on balls-4 (a small
+//! cluster on a large floor, which needs fine cells), fine ones on cell
+//! steps everywhere else.
 //!
 //! Traversal walks cell to cell, always across the plane of smallest
 //! parameter, as in 3D-DDA. One difference from the paper, for exactness:

@@ -13,7 +13,12 @@
 //!   of each other (walls meeting at a corner would force the tree to its
 //!   depth limit there), seen from inside.
 //!
-//! Node counts with each rule are in `/work/notes/issue3.md` and the tests.
+//! With the paper's rule (at most two objects per leaf, depth limit 10) seed
+//! 1 gives 1,241 and 457 nodes (seeds 1 to 6: 1,153 to 1,297 and 425 to
+//! 481); with the default rule (8, 10), 257 and 185. The sizes and gaps
+//! below were tuned for that; objects are placed with a gap between their
+//! boxes, since three mutually overlapping boxes would force the tree to its
+//! depth limit wherever they meet.
 //!
 //! Invariants: the output depends on the seed alone (SplitMix64, Steele,
 //! Lea & Flood 2014; no entropy, no floating-point state outside this file);
@@ -388,6 +393,28 @@ mod tests {
     fn object_counts() {
         assert_eq!(Generator::PaperRandom.scene(1).unwrap().objects.len(), 400);
         assert_eq!(Generator::PaperCluster.scene(1).unwrap().objects.len(), 65);
+    }
+
+    /// With the paper's rule (at most two objects per leaf, default depth),
+    /// the octrees are about the paper's sizes: 1,250 and 450 nodes.
+    #[test]
+    fn octree_sizes_near_the_papers() {
+        use crate::accel::octree::{Octree, OctreeOptions};
+        let rule = OctreeOptions {
+            max_objects: 2,
+            ..OctreeOptions::default()
+        };
+        let nodes = |g: Generator| {
+            Octree::build(&g.scene(1).unwrap().objects, rule)
+                .nodes
+                .len()
+        };
+        let (random, cluster) = (
+            nodes(Generator::PaperRandom),
+            nodes(Generator::PaperCluster),
+        );
+        assert!((1100..=1400).contains(&random), "{random}");
+        assert!((380..=520).contains(&cluster), "{cluster}");
     }
 
     #[test]

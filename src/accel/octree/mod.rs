@@ -18,11 +18,21 @@
 //! rounding of the test itself, so no cell within rounding of a surface point
 //! loses the object.
 //!
-//! Defaults, chosen by measurement (`/work/notes/issue3.md`): the render time
-//! at 256x256 with primary and shadow rays of balls-4, teapot-6, gears-4 and
-//! paper-random through `octree-links`, for `max_objects` in {1, 2, 4, 8}
-//! and `max_depth` in {6, 8, 10, 12}; the rule with the smallest summed
-//! time, normalised per scene, is the default.
+//! Defaults, chosen by measurement (`/work/notes/issue3.md`,
+//! `bench/sweep_rule_*.py`): `octree-links` rendering balls-4, teapot-6,
+//! gears-4 and paper-random at 512x512 with primary and shadow rays, one
+//! thread, for `max_objects` in {1, 2, 4, 8} and `max_depth` in
+//! {6, 8, 10, 12}; per rule the least process CPU time over several runs
+//! (build included), divided by the scene's best and summed over the scenes
+//! (4 would be best everywhere). Small `max_objects` with deep limits grow
+//! to millions of nodes where objects share a vertex or overlap (teapot-6,
+//! gears-4) and lose on build time alone; depth 6 caps the tree but
+//! quadruples the tests per ray on balls-4. The rules (8, 8) and (8, 10)
+//! came out best and within noise of each other (scores 4.21 and 4.28 in
+//! the final interleaved run, (8, 10) first in the first sweep); (8, 10) is
+//! the default for its headroom on larger scenes. `max_objects` 12 and 16
+//! were no better. The paper's scene 2 uses "at most two objects per node":
+//! pass `--max-objects 2` for it.
 //!
 //! Layout: nodes in one vector, the root first; an interior node's eight
 //! children are contiguous, in octant order (bit 0: high x, bit 1: high y,
@@ -60,9 +70,10 @@ pub const NO_NODE: NodeId = u32::MAX;
 /// Octree build rule.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OctreeOptions {
-    /// A node with at most this many objects is a leaf.
+    /// A node with at most this many objects is a leaf (default 8, chosen by
+    /// measurement, see the module documentation).
     pub max_objects: usize,
-    /// A node at this depth is a leaf (root depth 0).
+    /// A node at this depth is a leaf (root depth 0; default 10).
     pub max_depth: u32,
     /// Keep an object only in the cells its surface meets, not every cell
     /// its bounding box overlaps.

@@ -60,19 +60,20 @@ pub struct Revelles<'s> {
 }
 
 /// What a ray needs at every node.
-struct Setup<'r> {
-    ray: &'r Ray,
+struct Setup {
+    origin: [f64; 3],
+    inv_dir: [f64; 3],
     /// Bit `axis` set when the ray goes the negative way along it.
     a: usize,
     start: f64,
     end: f64,
 }
 
-impl Setup<'_> {
+impl Setup {
     /// The parameter of the plane `coordinate` on `axis`.
     #[inline]
     fn param(&self, axis: usize, coordinate: f64) -> f64 {
-        let (o, inv) = (self.ray.origin[axis], self.ray.inv_dir[axis]);
+        let (o, inv) = (self.origin[axis], self.inv_dir[axis]);
         if inv.is_finite() {
             (coordinate - o) * inv
         } else if coordinate <= o {
@@ -122,7 +123,8 @@ impl<'s> Revelles<'s> {
     ) {
         let root = self.tree.root();
         let mut setup = Setup {
-            ray,
+            origin: [ray.origin.x, ray.origin.y, ray.origin.z],
+            inv_dir: [ray.inv_dir.x, ray.inv_dir.y, ray.inv_dir.z],
             a: 0,
             start: ray.t_min,
             end: ray.t_max,
@@ -178,7 +180,12 @@ impl<'s> Revelles<'s> {
                 ControlFlow::Continue(())
             };
         }
-        let tm: [f64; 3] = std::array::from_fn(|axis| setup.param(axis, node.centre[axis]));
+        let c = node.centre;
+        let tm = [
+            setup.param(0, c.x),
+            setup.param(1, c.y),
+            setup.param(2, c.z),
+        ];
         let now = entry.max(setup.start);
         let mut local = (0..3).fold(0, |bits, axis| bits | ((tm[axis] <= now) as usize) << axis);
         loop {
