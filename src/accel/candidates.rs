@@ -115,3 +115,72 @@ pub(crate) fn any<M: Mailbox>(
         }
     })
 }
+
+/// A subdivision that visits its cells along a ray, nearest first (the grid,
+/// Revelles' octree traversal): the two queries of [`super::Accelerator`]
+/// follow from the walk.
+pub(crate) trait CellWalk {
+    fn objects(&self) -> &[Primitive];
+    fn mailbox(&self) -> bool;
+    /// Visits the cells the ray crosses in order, handing `visit` each
+    /// cell's objects; stops after a cell whose exit parameter is at or past
+    /// the bound `visit` returns.
+    fn walk<V: FnMut(&[u32], &mut RayCounters) -> f64>(
+        &self,
+        ray: &Ray,
+        counters: &mut RayCounters,
+        visit: &mut V,
+    );
+}
+
+/// The closest hit along a [`CellWalk`], exact by the rule above.
+pub(crate) fn walk_closest<W: CellWalk>(
+    walk: &W,
+    ray: &Ray,
+    counters: &mut RayCounters,
+) -> Option<Hit> {
+    fn with<W: CellWalk, M: Mailbox>(
+        walk: &W,
+        ray: &Ray,
+        mailbox: &mut M,
+        counters: &mut RayCounters,
+    ) -> Option<Hit> {
+        let mut best = None;
+        walk.walk(ray, counters, &mut |ids, c| {
+            closest(walk.objects(), ids, ray, &mut best, mailbox, c);
+            best.map_or(f64::INFINITY, |b: Hit| b.t)
+        });
+        best
+    }
+    if walk.mailbox() {
+        with(walk, ray, &mut RecentObjects::new(), counters)
+    } else {
+        with(walk, ray, &mut NoMailbox, counters)
+    }
+}
+
+/// Whether anything blocks the ray along a [`CellWalk`]; stops at the first blocker.
+pub(crate) fn walk_occluded<W: CellWalk>(walk: &W, ray: &Ray, counters: &mut RayCounters) -> bool {
+    fn with<W: CellWalk, M: Mailbox>(
+        walk: &W,
+        ray: &Ray,
+        mailbox: &mut M,
+        counters: &mut RayCounters,
+    ) -> bool {
+        let mut found = false;
+        walk.walk(ray, counters, &mut |ids, c| {
+            found = any(walk.objects(), ids, ray, mailbox, c);
+            if found {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            }
+        });
+        found
+    }
+    if walk.mailbox() {
+        with(walk, ray, &mut RecentObjects::new(), counters)
+    } else {
+        with(walk, ray, &mut NoMailbox, counters)
+    }
+}

@@ -31,7 +31,7 @@
 //! `empty_leaves_visited` the leaves; there are no neighbour look-ups.
 
 use super::{NodeId, Octree};
-use crate::accel::candidates::{self, Mailbox, NoMailbox, RecentObjects};
+use crate::accel::candidates::{self, CellWalk};
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
 use crate::math::Ray;
@@ -205,55 +205,34 @@ impl<'s> Revelles<'s> {
             }
         }
     }
+}
 
-    fn closest_with<M: Mailbox>(
-        &self,
-        ray: &Ray,
-        mailbox: &mut M,
-        counters: &mut RayCounters,
-    ) -> Option<Hit> {
-        let mut best = None;
-        self.traverse(ray, counters, &mut |ids, c| {
-            candidates::closest(self.objects, ids, ray, &mut best, mailbox, c);
-            best.map_or(f64::INFINITY, |b: Hit| b.t)
-        });
-        best
+impl CellWalk for Revelles<'_> {
+    fn objects(&self) -> &[Primitive] {
+        self.objects
     }
 
-    fn occluded_with<M: Mailbox>(
+    fn mailbox(&self) -> bool {
+        self.mailbox
+    }
+
+    fn walk<V: FnMut(&[u32], &mut RayCounters) -> f64>(
         &self,
         ray: &Ray,
-        mailbox: &mut M,
         counters: &mut RayCounters,
-    ) -> bool {
-        let mut found = false;
-        self.traverse(ray, counters, &mut |ids, c| {
-            found = candidates::any(self.objects, ids, ray, mailbox, c);
-            if found {
-                f64::NEG_INFINITY
-            } else {
-                f64::INFINITY
-            }
-        });
-        found
+        visit: &mut V,
+    ) {
+        self.traverse(ray, counters, visit)
     }
 }
 
 impl Accelerator for Revelles<'_> {
     fn intersect(&self, ray: &Ray, counters: &mut RayCounters) -> Option<Hit> {
-        if self.mailbox {
-            self.closest_with(ray, &mut RecentObjects::new(), counters)
-        } else {
-            self.closest_with(ray, &mut NoMailbox, counters)
-        }
+        candidates::walk_closest(self, ray, counters)
     }
 
     fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
-        if self.mailbox {
-            self.occluded_with(ray, &mut RecentObjects::new(), counters)
-        } else {
-            self.occluded_with(ray, &mut NoMailbox, counters)
-        }
+        candidates::walk_occluded(self, ray, counters)
     }
 
     fn structure(&self) -> serde_json::Value {
