@@ -16,6 +16,7 @@
 //! - [`hits`]: the first-hit dump for cross-checking renderers.
 //! - [`random`]: the seeded generator.
 //! - [`stats`]: per-thread counters.
+//! - [`bench`]: the paper's experiments: the matrix, its tables and plots.
 //!
 //! ```
 //! use octobeam::{accel, render, scene::Scene, visibility::RayByRay};
@@ -31,6 +32,7 @@
 
 pub mod accel;
 pub mod beam;
+pub mod bench;
 pub mod geometry;
 pub mod hits;
 pub mod math;
