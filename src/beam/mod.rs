@@ -49,6 +49,7 @@ use crate::stats::{RayCounters, TraceStats};
 use crate::visibility::{PrimaryVisibility, SampleTrace};
 use convex::{ConvexPolygon, Point};
 use footprint::{can_exit_through, exit_sign, Footprint};
+use std::rc::Rc;
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -64,7 +65,11 @@ pub enum BeamNeighbours {
 /// Beam tracer options.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamOptions {
-    /// Below this many unfinished samples after an occupied leaf, trace them one by one.
+    /// Below this many unfinished samples after an occupied leaf, trace them
+    /// one by one. Default 32, chosen by instruction counts (callgrind) of
+    /// primary visibility at 320x240 over balls-4, teapot-6 and the paper's
+    /// two scenes for thresholds 1, 4, 8, 32 and 10^6: 32 is best or within
+    /// 3% of best on each (see the README).
     pub threshold: usize,
     pub neighbours: BeamNeighbours,
     /// A beam whose section is smaller than this many sample cells lists its samples.
@@ -76,7 +81,7 @@ pub struct BeamOptions {
 impl Default for BeamOptions {
     fn default() -> BeamOptions {
         BeamOptions {
-            threshold: 8,
+            threshold: 32,
             neighbours: BeamNeighbours::Links,
             list_below_cells: 16.0,
             time_phases: false,
@@ -88,8 +93,9 @@ impl Default for BeamOptions {
 enum Samples {
     /// Every sample of the tile inside the polygon.
     All,
-    /// These tile slots (all inside the polygon).
-    List(Vec<u32>),
+    /// These tile slots (all inside the polygon), shared by the pieces of a
+    /// beam that did not cut it.
+    List(Rc<Vec<u32>>),
 }
 
 struct Beam {
@@ -309,12 +315,24 @@ impl<'a> BeamTracer<'a> {
         }
     }
 
-    /// Pushes a beam into `leaf` with the part of `samples` inside `polygon`;
-    /// a small section lists its samples, a listed beam shrinks to their
-    /// bounding box, and a beam with no sample is dropped.
-    fn push(&self, t: &mut TileTrace, leaf: NodeId, polygon: ConvexPolygon, samples: &Samples) {
+    /// Pushes a beam into `leaf` with the part of `samples` inside `polygon`
+    /// (all of them when `uncut`: the polygon is the one they were listed
+    /// in); a small section lists its samples, a listed beam shrinks to
+    /// their bounding box, and a beam with no sample is dropped.
+    fn push(
+        &self,
+        t: &mut TileTrace,
+        leaf: NodeId,
+        polygon: ConvexPolygon,
+        samples: &Samples,
+        uncut: bool,
+    ) {
         let eps = t.eps;
         let list: Vec<u32> = match samples {
+            Samples::List(parent) if uncut => {
+                t.new_beam(leaf, polygon, Samples::List(Rc::clone(parent)));
+                return;
+            }
             Samples::All if polygon.area() >= self.options.list_below_cells * t.cell_area => {
                 t.new_beam(leaf, polygon, Samples::All);
                 return;
@@ -327,11 +345,22 @@ impl<'a> BeamTracer<'a> {
                 t.stats.beam.samples_enumerated += list.len() as u64;
                 list
             }
-            Samples::List(parent) => parent
-                .iter()
-                .copied()
-                .filter(|&s| polygon.contains_widened(t.points[s as usize], eps))
-                .collect(),
+            Samples::List(parent) => {
+                let (lo, hi) = polygon.bounds();
+                let (lo, hi) = ((lo.0 - eps, lo.1 - eps), (hi.0 + eps, hi.1 + eps));
+                parent
+                    .iter()
+                    .copied()
+                    .filter(|&s| {
+                        let p = t.points[s as usize];
+                        lo.0 <= p.0
+                            && p.0 <= hi.0
+                            && lo.1 <= p.1
+                            && p.1 <= hi.1
+                            && polygon.contains_widened(p, eps)
+                    })
+                    .collect()
+            }
         };
         if list.is_empty() || list.len() < self.options.threshold {
             self.hand_off(t, &list, leaf, false, t.next_id);
@@ -341,11 +370,10 @@ impl<'a> BeamTracer<'a> {
         let polygon = polygon.clip_all(
             ConvexPolygon::rectangle(lo.0 - eps, lo.1 - eps, hi.0 + eps, hi.1 + eps).edges(),
         );
-        t.new_beam(leaf, polygon, Samples::List(list));
+        t.new_beam(leaf, polygon, Samples::List(Rc::new(list)));
     }
 
-    /// Sends `polygon` into `node` through its face `face` (crossed in
-    /// direction `sign`): to the node itself if it is a leaf, else, level by
+    /// Sends `polygon` into `node` through its face `face`: to the node itself if it is a leaf, else, level by
     /// level, into the children on that face whose face rectangle the beam
     /// meets (a split when it meets several).
     fn enter(
@@ -353,13 +381,15 @@ impl<'a> BeamTracer<'a> {
         t: &mut TileTrace,
         node: NodeId,
         face: Face,
-        sign: f64,
         polygon: ConvexPolygon,
         samples: &Samples,
+        uncut: bool,
     ) {
+        // Entering through `face`, the rays move away from it.
+        let sign = -exit_sign(face);
         let n = self.tree().node(node);
         if n.is_leaf() {
-            self.push(t, node, polygon, samples);
+            self.push(t, node, polygon, samples, uncut);
             return;
         }
         let axis_bit = 1usize << face.axis();
@@ -371,7 +401,8 @@ impl<'a> BeamTracer<'a> {
                 Footprint::new(&t.grid.camera, &bounds, face, sign).clip_to_rectangle(&polygon);
             if !piece.is_empty() {
                 pieces += 1;
-                self.enter(t, child, face, sign, piece, samples);
+                let uncut = uncut && piece == polygon;
+                self.enter(t, child, face, piece, samples, uncut);
             }
         }
         t.stats.beam.splits += (pieces as u64).saturating_sub(1);
@@ -386,7 +417,7 @@ impl<'a> BeamTracer<'a> {
         let root = self.tree().root();
         if root.bounds.contains(camera.eye) {
             let leaf = self.tree().leaf_at_point(camera.eye);
-            self.push(t, leaf, screen, &Samples::All);
+            self.push(t, leaf, screen, &Samples::All, false);
             return;
         }
         for face in Face::ALL {
@@ -402,7 +433,7 @@ impl<'a> BeamTracer<'a> {
             let sign = -exit_sign(face);
             let piece = Footprint::new(&t.grid.camera, &root.bounds, face, sign).clip(&screen);
             if !piece.is_empty() {
-                self.enter(t, 0, face, sign, piece, &Samples::All);
+                self.enter(t, 0, face, piece, &Samples::All, false);
             }
         }
     }
@@ -420,7 +451,7 @@ impl<'a> BeamTracer<'a> {
                 t.stats.beam.samples_enumerated += found.len() as u64;
                 found
             }
-            Samples::List(list) => list,
+            Samples::List(list) => Rc::try_unwrap(list).unwrap_or_else(|shared| (*shared).clone()),
         };
         stop_timer(timer, &mut t.stats.beam.enumeration_nanos);
         let timer = t.timer(&self.options);
@@ -446,7 +477,7 @@ impl<'a> BeamTracer<'a> {
             };
             let object = &self.objects[o as usize];
             for &s in &fresh {
-                if !rect.contains(t.points[s], t.eps) {
+                if !rect.contains(t.points[s]) {
                     continue;
                 }
                 t.stats.primary.intersection_tests += 1;
@@ -527,15 +558,9 @@ struct ScreenRectangle {
 }
 
 impl ScreenRectangle {
-    /// Whether `p` is in the rectangle grown by `eps` relative to its size
-    /// of coordinates.
     #[inline]
-    fn contains(&self, p: Point, eps: f64) -> bool {
-        let grow = eps * (1.0 + p.0.abs().max(p.1.abs()));
-        self.min.0 - grow <= p.0
-            && p.0 <= self.max.0 + grow
-            && self.min.1 - grow <= p.1
-            && p.1 <= self.max.1 + grow
+    fn contains(&self, p: Point) -> bool {
+        self.min.0 <= p.0 && p.0 <= self.max.0 && self.min.1 <= p.1 && p.1 <= self.max.1
     }
 }
 
@@ -547,9 +572,8 @@ fn same_camera(a: &Camera, b: &Camera) -> bool {
     bits(a) == bits(b)
 }
 
-/// The screen rectangle holding the projection of `bounds` (the whole
-/// screen when the box reaches the eye plane); membership tests grow it by
-/// the beam tolerance.
+/// The screen rectangle holding the projection of `bounds`, grown by a
+/// relative 10^-9 (the whole screen when the box reaches the eye plane).
 fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
     let everything = ScreenRectangle {
         min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
@@ -569,7 +593,19 @@ fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
         }
     }
     let (min, max) = bounding_box(corners.into_iter());
-    ScreenRectangle { min, max }
+    // Far above the rounding of the projections, like the beams' tolerance.
+    let grow = 1e-9
+        * (1.0
+            + min
+                .0
+                .abs()
+                .max(min.1.abs())
+                .max(max.0.abs())
+                .max(max.1.abs()));
+    ScreenRectangle {
+        min: (min.0 - grow, min.1 - grow),
+        max: (max.0 + grow, max.1 + grow),
+    }
 }
 
 impl Accelerator for BeamTracer<'_> {
@@ -641,7 +677,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
                     self.hand_off(&mut t, &unfinished, leaf, true, id);
                     continue;
                 }
-                Samples::List(unfinished)
+                Samples::List(Rc::new(unfinished))
             } else {
                 t.stats.primary.empty_leaves_visited += 1;
                 beam.samples
@@ -655,8 +691,9 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 if piece.is_empty() {
                     continue;
                 }
+                let uncut = piece == polygon;
                 match self.neighbour(leaf, face, t.stats) {
-                    Some(next) => self.enter(&mut t, next, face.opposite(), sign, piece, &samples),
+                    Some(next) => self.enter(&mut t, next, face.opposite(), piece, &samples, uncut),
                     None if t.traces.is_some() => self.mark_leaving(&mut t, &piece, &samples, id),
                     None => {}
                 }

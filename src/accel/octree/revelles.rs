@@ -31,7 +31,7 @@
 //! `empty_leaves_visited` the leaves; there are no neighbour look-ups.
 
 use super::{NodeId, Octree};
-use crate::accel::candidates::{self, Mailbox, NoMailbox, RecentObjects};
+use crate::accel::candidates::{self, CellWalk};
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
 use crate::math::Ray;
@@ -60,19 +60,20 @@ pub struct Revelles<'s> {
 }
 
 /// What a ray needs at every node.
-struct Setup<'r> {
-    ray: &'r Ray,
+struct Setup {
+    origin: [f64; 3],
+    inv_dir: [f64; 3],
     /// Bit `axis` set when the ray goes the negative way along it.
     a: usize,
     start: f64,
     end: f64,
 }
 
-impl Setup<'_> {
+impl Setup {
     /// The parameter of the plane `coordinate` on `axis`.
     #[inline]
     fn param(&self, axis: usize, coordinate: f64) -> f64 {
-        let (o, inv) = (self.ray.origin[axis], self.ray.inv_dir[axis]);
+        let (o, inv) = (self.origin[axis], self.inv_dir[axis]);
         if inv.is_finite() {
             (coordinate - o) * inv
         } else if coordinate <= o {
@@ -122,7 +123,8 @@ impl<'s> Revelles<'s> {
     ) {
         let root = self.tree.root();
         let mut setup = Setup {
-            ray,
+            origin: [ray.origin.x, ray.origin.y, ray.origin.z],
+            inv_dir: [ray.inv_dir.x, ray.inv_dir.y, ray.inv_dir.z],
             a: 0,
             start: ray.t_min,
             end: ray.t_max,
@@ -178,7 +180,12 @@ impl<'s> Revelles<'s> {
                 ControlFlow::Continue(())
             };
         }
-        let tm: [f64; 3] = std::array::from_fn(|axis| setup.param(axis, node.centre[axis]));
+        let c = node.centre;
+        let tm = [
+            setup.param(0, c.x),
+            setup.param(1, c.y),
+            setup.param(2, c.z),
+        ];
         let now = entry.max(setup.start);
         let mut local = (0..3).fold(0, |bits, axis| bits | ((tm[axis] <= now) as usize) << axis);
         loop {
@@ -198,55 +205,34 @@ impl<'s> Revelles<'s> {
             }
         }
     }
+}
 
-    fn closest_with<M: Mailbox>(
-        &self,
-        ray: &Ray,
-        mailbox: &mut M,
-        counters: &mut RayCounters,
-    ) -> Option<Hit> {
-        let mut best = None;
-        self.traverse(ray, counters, &mut |ids, c| {
-            candidates::closest(self.objects, ids, ray, &mut best, mailbox, c);
-            best.map_or(f64::INFINITY, |b: Hit| b.t)
-        });
-        best
+impl CellWalk for Revelles<'_> {
+    fn objects(&self) -> &[Primitive] {
+        self.objects
     }
 
-    fn occluded_with<M: Mailbox>(
+    fn mailbox(&self) -> bool {
+        self.mailbox
+    }
+
+    fn walk<V: FnMut(&[u32], &mut RayCounters) -> f64>(
         &self,
         ray: &Ray,
-        mailbox: &mut M,
         counters: &mut RayCounters,
-    ) -> bool {
-        let mut found = false;
-        self.traverse(ray, counters, &mut |ids, c| {
-            found = candidates::any(self.objects, ids, ray, mailbox, c);
-            if found {
-                f64::NEG_INFINITY
-            } else {
-                f64::INFINITY
-            }
-        });
-        found
+        visit: &mut V,
+    ) {
+        self.traverse(ray, counters, visit)
     }
 }
 
 impl Accelerator for Revelles<'_> {
     fn intersect(&self, ray: &Ray, counters: &mut RayCounters) -> Option<Hit> {
-        if self.mailbox {
-            self.closest_with(ray, &mut RecentObjects::new(), counters)
-        } else {
-            self.closest_with(ray, &mut NoMailbox, counters)
-        }
+        candidates::walk_closest(self, ray, counters)
     }
 
     fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
-        if self.mailbox {
-            self.occluded_with(ray, &mut RecentObjects::new(), counters)
-        } else {
-            self.occluded_with(ray, &mut NoMailbox, counters)
-        }
+        candidates::walk_occluded(self, ray, counters)
     }
 
     fn structure(&self) -> serde_json::Value {
