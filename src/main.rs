@@ -717,7 +717,9 @@ fn command_line() -> String {
 }
 
 /// The git commit of the checkout this binary was built from, marked when
-/// it has uncommitted changes to tracked files; `None` without git.
+/// its sources (`src/`, `Cargo.toml`, `Cargo.lock`) have uncommitted
+/// changes (a benchmark's own output, under `docs/` say, does not count);
+/// `None` without git.
 fn source_revision() -> Option<String> {
     let git = |args: &[&str]| {
         std::process::Command::new("git")
@@ -730,10 +732,12 @@ fn source_revision() -> Option<String> {
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
     let commit = git(&["rev-parse", "HEAD"])?;
-    let dirty =
-        git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    let sources = ["src", "Cargo.toml", "Cargo.lock"];
+    let mut status = vec!["status", "--porcelain", "--untracked-files=no", "--"];
+    status.extend(sources);
+    let dirty = git(&status).is_some_and(|s| !s.is_empty());
     Some(if dirty {
-        format!("{commit} with uncommitted changes")
+        format!("{commit} with uncommitted changes to the sources")
     } else {
         commit
     })
