@@ -2,7 +2,7 @@
 # Regenerates the figures and tables of the README's "Benchmarks" section
 # (docs/bench/): the paper's matrix as full renders, the same for primary
 # visibility alone, and primary visibility at 1, 4 and 16 samples per
-# pixel. About ten minutes on two cores.
+# pixel. About seven minutes on two cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release
