@@ -17,6 +17,9 @@ use octobeam::scene::{nff, Camera, ParseOptions, Scene, View};
 use octobeam::visibility::{PrimaryVisibility, RayByRay};
 use proptest::prelude::*;
 
+mod common;
+use common::{load_spd, SPD_SCENES};
+
 #[derive(Clone)]
 struct Case {
     width: u32,
@@ -97,11 +100,6 @@ fn assert_beam_exact(
             i / w
         );
     }
-}
-
-fn load(name: &str) -> Scene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.nff"));
-    Scene::load(&path, &ParseOptions::default()).unwrap()
 }
 
 /// A build rule suited to meshes (the default is chosen by measurement elsewhere).
@@ -289,7 +287,7 @@ fn wide_and_narrow_angles() {
 
 #[test]
 fn thresholds_zero_one_and_huge_and_neighbour_finders() {
-    let scene = load("teapot-6");
+    let scene = load_spd("teapot-6");
     for threshold in [0, 1, 8, 1_000_000] {
         for neighbours in [BeamNeighbours::Samet, BeamNeighbours::Links] {
             let beam = BeamOptions {
@@ -356,17 +354,8 @@ fn sampling_cases() -> [Case; 6] {
 fn every_spd_scene_at_several_resolutions_and_sampling_patterns() {
     let (t, b) = defaults();
     let cases = sampling_cases();
-    for name in [
-        "balls-4",
-        "gears-4",
-        "mount-6",
-        "rings-7",
-        "teapot-6",
-        "tetra-6",
-        "tree-11",
-        "lattice-12",
-    ] {
-        let scene = load(name);
+    for name in SPD_SCENES {
+        let scene = load_spd(name);
         for (i, case) in cases.iter().enumerate() {
             assert_beam_exact(&scene, &scene.view, case, t, b, &format!("{name} case {i}"));
         }
@@ -375,7 +364,7 @@ fn every_spd_scene_at_several_resolutions_and_sampling_patterns() {
 
 #[test]
 fn same_hits_for_any_thread_count() {
-    let scene = load("balls-4");
+    let scene = load_spd("balls-4");
     let brute = accel::build(AccelKind::Brute, &scene, &Default::default());
     let tracer = beam_method(&scene, TREE, BeamOptions::default(), Secondary::OctreeLinks);
     let case = Case {

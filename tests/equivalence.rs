@@ -16,6 +16,9 @@ use octobeam::scene::{nff, Camera, ParseOptions, Scene};
 use octobeam::stats::RayCounters;
 use proptest::prelude::*;
 
+mod common;
+use common::{load_spd, SPD_SCENES};
+
 /// Every accelerator configuration under test, brute force excluded: each
 /// method with its defaults, and for the octree methods mailboxing toggled,
 /// exact overlap, and tiny and deep build rules; the grid at its default, a
@@ -343,19 +346,8 @@ fn objects_straddling_and_on_split_planes() {
 
 #[test]
 fn primary_rays_of_every_spd_scene() {
-    for name in [
-        "balls-4",
-        "gears-4",
-        "mount-6",
-        "rings-7",
-        "teapot-6",
-        "tetra-6",
-        "tree-11",
-        "lattice-12",
-    ] {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.nff"));
-        let scene = Scene::load(&path, &ParseOptions::default()).unwrap();
+    for name in SPD_SCENES {
+        let scene = load_spd(name);
         assert_matches_brute(&scene, &primary_rays(&scene, 24, 24), name);
     }
 }

@@ -1,5 +1,5 @@
-//! Helpers of the tests that run the `octobeam` binary (each test crate
-//! uses some of them).
+//! Helpers shared by the test crates: running the `octobeam` binary, and the
+//! SPD scenes in `scenes/` (each test crate uses some of them).
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -50,4 +50,23 @@ pub fn scratch(group: &str, test: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// The eight SPD scenes shipped in `scenes/`.
+pub const SPD_SCENES: [&str; 8] = [
+    "balls-4",
+    "gears-4",
+    "mount-6",
+    "rings-7",
+    "teapot-6",
+    "tetra-6",
+    "tree-11",
+    "lattice-12",
+];
+
+/// Loads `scenes/NAME.nff`.
+pub fn load_spd(name: &str) -> octobeam::scene::Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.nff"));
+    octobeam::scene::Scene::load(&path, &octobeam::scene::ParseOptions::default())
+        .expect("the SPD scenes in scenes/ parse")
 }
