@@ -115,6 +115,10 @@ struct BuildArgs {
     /// Beam: how beams find the neighbour across a face.
     #[arg(long, value_enum, default_value_t = BeamOptions::default().neighbours)]
     beam_neighbours: BeamNeighbours,
+    /// Beam: beams cross the largest octree nodes holding at most this many
+    /// distinct objects (the octree's own leaves when at most --max-objects).
+    #[arg(long, default_value_t = BeamOptions::default().cell_objects)]
+    beam_cell_objects: usize,
     /// Beam: the ray-by-ray octree method for secondary and handed-over rays.
     #[arg(long, value_enum, default_value_t = BuildOptions::default().secondary)]
     secondary: Secondary,
@@ -153,6 +157,7 @@ impl BuildArgs {
             beam: BeamOptions {
                 threshold: self.beam_threshold,
                 neighbours: self.beam_neighbours,
+                cell_objects: self.beam_cell_objects,
                 ..BeamOptions::default()
             },
             secondary: self.secondary,

@@ -188,7 +188,8 @@ proptest! {
 
     #[test]
     fn generated_scenes_and_cameras(seed in any::<u64>(), n in 1usize..80, eye_inside in any::<bool>(),
-                                    angle in 5.0f64..150.0, max_objects in 1usize..6, threshold in 0usize..20) {
+                                    angle in 5.0f64..150.0, max_objects in 1usize..6, threshold in 0usize..20,
+                                    cell_objects in prop::sample::select(vec![0usize, 4, 16, 1000])) {
         let scene = random_scene(seed, n);
         let mut rng = SplitMix64(seed ^ 99);
         let from = if eye_inside { rng.in_cube(3.0) } else { rng.in_cube(3.0).normalize() * 14.0 };
@@ -198,7 +199,8 @@ proptest! {
         let beam = BeamOptions {
             threshold,
             neighbours: if seed % 2 == 0 { BeamNeighbours::Samet } else { BeamNeighbours::Links },
-            list_below_cells: [0.0, 16.0, 1e9][(seed % 3) as usize],
+            cell_objects,
+            mask_below_cells: [0.0, 16.0, 1e9][(seed % 3) as usize],
             time_phases: seed % 2 == 1,
         };
         assert_beam_exact(&scene, &v, &SMALL, tree, beam, &format!("seed {seed}"));
@@ -293,6 +295,7 @@ fn thresholds_zero_one_and_huge_and_neighbour_finders() {
             let beam = BeamOptions {
                 threshold,
                 neighbours,
+                cell_objects: [0, 64][threshold % 2],
                 ..BeamOptions::default()
             };
             assert_beam_exact(
@@ -354,10 +357,21 @@ fn sampling_cases() -> [Case; 6] {
 fn every_spd_scene_at_several_resolutions_and_sampling_patterns() {
     let (t, b) = defaults();
     let cases = sampling_cases();
+    // Cells: the default cut, and the octree's leaves (the paper's beams).
+    let cuts = [
+        b,
+        BeamOptions {
+            cell_objects: 0,
+            ..b
+        },
+    ];
     for name in SPD_SCENES {
         let scene = load_spd(name);
         for (i, case) in cases.iter().enumerate() {
-            assert_beam_exact(&scene, &scene.view, case, t, b, &format!("{name} case {i}"));
+            for b in cuts {
+                let what = format!("{name} case {i} cells of {}", b.cell_objects);
+                assert_beam_exact(&scene, &scene.view, case, t, b, &what);
+            }
         }
     }
 }
@@ -412,15 +426,17 @@ fn both_paper_scenes_at_several_resolutions_and_build_rules() {
             });
             for (i, case) in cases.iter().enumerate() {
                 for tree in [OctreeOptions::default(), paper_rule] {
-                    let what = format!("{} seed {seed} case {i} {tree:?}", generator.name());
-                    assert_beam_exact(
-                        &scene,
-                        &scene.view,
-                        case,
-                        tree,
-                        BeamOptions::default(),
-                        &what,
-                    );
+                    for cell_objects in [0, BeamOptions::default().cell_objects] {
+                        let what = format!(
+                            "{} seed {seed} case {i} {tree:?} cells of {cell_objects}",
+                            generator.name()
+                        );
+                        let beam = BeamOptions {
+                            cell_objects,
+                            ..BeamOptions::default()
+                        };
+                        assert_beam_exact(&scene, &scene.view, case, tree, beam, &what);
+                    }
                 }
             }
         }

@@ -3,24 +3,29 @@
 //! generalised to any camera as in `beam-design.md`.
 //!
 //! A beam is a convex polygon in screen space plus the samples it carries:
-//! implicitly all samples inside the polygon, or an explicit list (after an
-//! occupied leaf, the samples still unfinished; or, once the polygon has
-//! become small, the few samples it holds). A list is split among the pieces
-//! of a beam when the beam splits, each piece keeping the samples inside it
-//! and shrinking to their bounding box; a piece left with no sample ends. Each screen tile starts as
-//! one beam: in the leaf holding the eye when the eye is inside the root box,
-//! otherwise through each front face of the root, split by the leaves on that
-//! face. In a leaf:
+//! implicitly all samples inside the polygon, or a bit mask of them
+//! ([`mask`]: after an occupied cell, the samples still unfinished; or, once
+//! the polygon has become small, the few samples it holds). When a masked
+//! beam splits, each piece keeps the samples inside it (a scan-line fill of
+//! the piece gated by the mask, [`scan`]) and shrinks to their bounding box;
+//! a piece left with no sample ends. Each screen tile starts as one beam: in
+//! the cell holding the eye when the eye is inside the root box, otherwise
+//! through each front face of the root, split by the cells on that face.
+//! Beams travel through [`cells`], a cut of the octree: its leaves (the
+//! paper), or the largest nodes holding at most `cell_objects` objects. In a
+//! cell:
 //!
-//! - *occupied*: the samples inside the polygon are enumerated (scan-line
-//!   fill, [`scan`]) and each is tested against the leaf's objects; a sample is
-//!   finished once its best hit lies at or before its own exit from the leaf;
-//!   if fewer than `threshold` samples remain they are traced one by one,
-//!   otherwise the beam goes on carrying just them;
+//! - *occupied*: the cell's objects are taken nearest first, and each is
+//!   tested by the beam's samples inside its screen rectangle and silhouette
+//!   whose best hit is not already nearer than its box ([`culling`]); a
+//!   sample is finished once its best hit lies at or before its own exit
+//!   from the cell; if fewer than `threshold` samples remain they are traced
+//!   one by one through the octree, otherwise the beam goes on carrying just
+//!   them;
 //! - *then, or if empty*: the beam is clipped by the footprint of every face
 //!   it can leave through ([`footprint`]); each piece goes to the
 //!   equal-or-larger neighbour across that face (Samet's method or links), or
-//!   is split again by the faces of the smaller leaves behind it
+//!   is split again by the faces of the smaller cells behind it
 //!   (Sutherland–Hodgman, [`convex`]).
 //!
 //! Exactness (the invariant: for every sample the first hit of brute force,
@@ -29,12 +34,18 @@
 //! beams but never in none; every hit recorded is a real intersection of the
 //! sample's own ray, and a sample's result is the earliest over every beam
 //! that carried it (min-`t` merge, ties to the lower index). The copy that
-//! follows the ray's true path visits every leaf the ray crosses up to its
-//! first hit, and object boxes are grown by the octree's margin, so that copy
-//! finds the brute-force hit; no other copy can find an earlier one.
+//! follows the ray's true path visits every cell the ray crosses up to its
+//! first hit; a cell holds every object of the leaves inside it, object
+//! boxes are grown by the octree's margin and every culling test is
+//! conservative, so that copy tests the brute-force hit's object; no copy
+//! can find an earlier one. A sample that another visit already tested
+//! against a cell is not tested there again.
 
+pub mod cells;
 pub mod convex;
+pub mod culling;
 pub mod footprint;
+pub mod mask;
 pub mod scan;
 
 use crate::accel::octree::{
@@ -42,13 +53,17 @@ use crate::accel::octree::{
 };
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
-use crate::math::{Aabb, Ray, Vec3};
+use crate::math::Ray;
 use crate::render::sampling::{SampleGrid, Tile};
 use crate::scene::Camera;
 use crate::stats::{RayCounters, TraceStats};
 use crate::visibility::{PrimaryVisibility, SampleTrace};
+use cells::BeamCells;
 use convex::{ConvexPolygon, Point};
+use culling::CameraView;
 use footprint::{can_exit_through, exit_sign, Footprint};
+use mask::SampleMask;
+use scan::{samples_inside, TileLattice};
 use std::rc::Rc;
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -65,15 +80,20 @@ pub enum BeamNeighbours {
 /// Beam tracer options.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamOptions {
-    /// Below this many unfinished samples after an occupied leaf, trace them
+    /// Below this many unfinished samples after an occupied cell, trace them
     /// one by one. Default 32, chosen by instruction counts (callgrind) of
-    /// primary visibility at 320x240 over balls-4, teapot-6 and the paper's
-    /// two scenes for thresholds 1, 4, 8, 32 and 10^6: 32 is best or within
-    /// 3% of best on each (see the README).
+    /// primary visibility over balls-4, teapot-6 and the paper's two scenes
+    /// (see the README): with the default cells, 8, 32 and 128 are within 1 %
+    /// of each other everywhere.
     pub threshold: usize,
     pub neighbours: BeamNeighbours,
-    /// A beam whose section is smaller than this many sample cells lists its samples.
-    pub list_below_cells: f64,
+    /// Beams travel through the largest octree nodes holding at most this
+    /// many distinct objects (or leaves); see [`cells`]. Default 2048, chosen
+    /// by instruction counts over the same scenes at 640x480 and at 320x200
+    /// with 16 spp for 64, 512, 2048 and 8192 (see the README).
+    pub cell_objects: usize,
+    /// A beam whose section is smaller than this many sample cells masks its samples.
+    pub mask_below_cells: f64,
     /// Time the phases (enumeration, intersection, hand-off) into the counters.
     pub time_phases: bool,
 }
@@ -83,7 +103,8 @@ impl Default for BeamOptions {
         BeamOptions {
             threshold: 32,
             neighbours: BeamNeighbours::Links,
-            list_below_cells: 16.0,
+            cell_objects: 2048,
+            mask_below_cells: 16.0,
             time_phases: false,
         }
     }
@@ -93,13 +114,13 @@ impl Default for BeamOptions {
 enum Samples {
     /// Every sample of the tile inside the polygon.
     All,
-    /// These tile slots (all inside the polygon), shared by the pieces of a
+    /// These samples (all inside the polygon), shared by the pieces of a
     /// beam that did not cut it.
-    List(Rc<Vec<u32>>),
+    Mask(Rc<SampleMask>),
 }
 
 struct Beam {
-    leaf: NodeId,
+    cell: NodeId,
     polygon: ConvexPolygon,
     samples: Samples,
     /// Identifier for `--show beams`.
@@ -111,19 +132,19 @@ struct Beam {
 /// where the beam leaves them.
 pub trait OctreeWalk: Accelerator {
     fn tree(&self) -> &Octree;
-    /// The earlier of `best` and the ray's hits in the leaves from `leaf`
-    /// on, `leaf` included.
+    /// The earlier of `best` and the ray's hits in the leaves from node
+    /// `node` on, `node` included.
     fn trace_from(
         &self,
-        leaf: NodeId,
+        node: NodeId,
         ray: &Ray,
         best: Option<Hit>,
         counters: &mut RayCounters,
     ) -> Option<Hit>;
-    /// The same from the leaf after `leaf` along the ray.
+    /// The same from the leaf after node `node` along the ray.
     fn trace_after(
         &self,
-        leaf: NodeId,
+        node: NodeId,
         ray: &Ray,
         best: Option<Hit>,
         counters: &mut RayCounters,
@@ -137,36 +158,32 @@ impl<F: NeighbourFinder> OctreeWalk for LeafToLeaf<'_, F> {
 
     fn trace_from(
         &self,
-        leaf: NodeId,
-        ray: &Ray,
-        best: Option<Hit>,
-        counters: &mut RayCounters,
-    ) -> Option<Hit> {
-        let t_enter = self
-            .tree()
-            .node(leaf)
-            .bounds
-            .slab_unclipped(ray)
-            .0
-            .max(ray.t_min);
-        LeafToLeaf::trace_from(self, leaf, t_enter, ray, best, counters)
-    }
-
-    fn trace_after(
-        &self,
-        leaf: NodeId,
+        node: NodeId,
         ray: &Ray,
         best: Option<Hit>,
         counters: &mut RayCounters,
     ) -> Option<Hit> {
         let tree = self.tree();
-        let Some((t_exit, face)) = exit_face(&tree.node(leaf).bounds, ray) else {
+        let t_enter = tree.node(node).bounds.slab_unclipped(ray).0.max(ray.t_min);
+        let leaf = tree.descend(node, ray, t_enter, &mut counters.traversal_steps);
+        LeafToLeaf::trace_from(self, leaf, t_enter, ray, best, counters)
+    }
+
+    fn trace_after(
+        &self,
+        node: NodeId,
+        ray: &Ray,
+        best: Option<Hit>,
+        counters: &mut RayCounters,
+    ) -> Option<Hit> {
+        let tree = self.tree();
+        let Some((t_exit, face)) = exit_face(&tree.node(node).bounds, ray) else {
             return best;
         };
         counters.neighbour_lookups += 1;
         match self
             .finder()
-            .next_leaf(tree, leaf, face, ray, t_exit, counters)
+            .next_leaf(tree, node, face, ray, t_exit, counters)
         {
             Some(next) => LeafToLeaf::trace_from(self, next, t_exit, ray, best, counters),
             None => best,
@@ -181,10 +198,22 @@ pub struct BeamTracer<'a> {
     walk: Box<dyn OctreeWalk + 'a>,
     /// Links for the beams' own neighbour finding, when they use links.
     links: Option<NeighbourLinks>,
+    cells: BeamCells,
     options: BeamOptions,
-    /// Every object's screen rectangle for the camera it was made for.
-    rectangles: OnceLock<(Camera, Vec<ScreenRectangle>)>,
+    /// The objects seen from the first camera asked for.
+    view: OnceLock<CameraView>,
 }
+
+/// The last leaf whose objects a sample was tested against, and in which
+/// visit (a beam's stay in a leaf); [`SKIPPED`] marks a later visit that
+/// left it out for that reason.
+#[derive(Clone, Copy)]
+struct Tested {
+    leaf: NodeId,
+    visit: u64,
+}
+
+const SKIPPED: u64 = 1 << 63;
 
 /// Everything one tile's traversal works with: the grid and tile, the
 /// membership tolerance, each sample's screen point, ray (made on first use),
@@ -192,14 +221,20 @@ pub struct BeamTracer<'a> {
 /// counters.
 struct TileTrace<'g> {
     grid: &'g SampleGrid,
-    tile: &'g Tile,
+    lattice: TileLattice<'g>,
     eps: f64,
     /// Area of one sample cell on the screen.
     cell_area: f64,
     points: Vec<Point>,
     rays: Vec<Option<Ray>>,
     best: Vec<Option<Hit>>,
-    last_leaf: Vec<NodeId>,
+    tested: Vec<Tested>,
+    /// Visits so far.
+    visit: u64,
+    /// Samples that hit something in the current visit.
+    hit_now: Vec<u32>,
+    /// Room for the samples still to test in the current visit.
+    pending: SampleMask,
     stack: Vec<Beam>,
     stats: &'g mut TraceStats,
     /// Per-sample costs and beams, when asked for.
@@ -209,11 +244,11 @@ struct TileTrace<'g> {
 }
 
 impl TileTrace<'_> {
-    fn new_beam(&mut self, leaf: NodeId, polygon: ConvexPolygon, samples: Samples) {
+    fn new_beam(&mut self, cell: NodeId, polygon: ConvexPolygon, samples: Samples) {
         self.stats.beam.beams_created += 1;
         self.next_id = self.next_id.wrapping_add(1);
         self.stack.push(Beam {
-            leaf,
+            cell,
             polygon,
             samples,
             id: self.next_id,
@@ -238,6 +273,51 @@ impl TileTrace<'_> {
         })
     }
 
+    /// Whether sample `s` is to be tested against the objects of `leaf` in
+    /// visit `visit`: not when another visit already tested it there (each
+    /// such sample is counted once).
+    #[inline]
+    fn first_test_here(&mut self, s: usize, leaf: NodeId, visit: u64) -> bool {
+        let entry = &mut self.tested[s];
+        if entry.leaf != leaf {
+            *entry = Tested { leaf, visit };
+            return true;
+        }
+        if entry.visit == visit {
+            return true;
+        }
+        if entry.visit != visit | SKIPPED {
+            entry.visit = visit | SKIPPED;
+            self.stats.beam.samples_tested_again += 1;
+        }
+        false
+    }
+
+    /// `polygon` cut to the bounding rectangle of the samples of `mask`.
+    fn shrink(&self, polygon: ConvexPolygon, mask: &SampleMask) -> ConvexPolygon {
+        let Some((columns, rows)) = mask.bounds() else {
+            return polygon;
+        };
+        let (lo, hi) = self.lattice.rectangle_of(columns, rows);
+        let eps = self.eps;
+        polygon.clip_all(
+            ConvexPolygon::rectangle(lo.0 - eps, lo.1 - eps, hi.0 + eps, hi.1 + eps).edges(),
+        )
+    }
+
+    /// The samples inside `polygon` among those of `samples`.
+    fn inside(&mut self, polygon: &ConvexPolygon, samples: &Samples) -> SampleMask {
+        let within = match samples {
+            Samples::All => None,
+            Samples::Mask(mask) => Some(mask.as_ref()),
+        };
+        let mask = samples_inside(&self.lattice, &self.points, polygon, self.eps, within);
+        if within.is_none() {
+            self.stats.beam.samples_enumerated += mask.count() as u64;
+        }
+        mask
+    }
+
     /// Starts a phase timer when phases are timed.
     fn timer(&self, options: &BeamOptions) -> Option<Instant> {
         options.time_phases.then(Instant::now)
@@ -251,22 +331,6 @@ fn stop_timer(start: Option<Instant>, total: &mut u64) {
     }
 }
 
-/// `(min, max)` corners of the bounding box of some points.
-fn bounding_box(points: impl Iterator<Item = Point>) -> (Point, Point) {
-    points.fold(
-        (
-            (f64::INFINITY, f64::INFINITY),
-            (f64::NEG_INFINITY, f64::NEG_INFINITY),
-        ),
-        |(lo, hi), p| {
-            (
-                (lo.0.min(p.0), lo.1.min(p.1)),
-                (hi.0.max(p.0), hi.1.max(p.1)),
-            )
-        },
-    )
-}
-
 impl<'a> BeamTracer<'a> {
     /// A beam tracer over the octree of `walk` (built over `objects`).
     pub fn new(
@@ -276,12 +340,14 @@ impl<'a> BeamTracer<'a> {
     ) -> BeamTracer<'a> {
         let links = (options.neighbours == BeamNeighbours::Links)
             .then(|| NeighbourLinks::build(walk.tree()));
+        let cells = BeamCells::new(walk.tree(), options.cell_objects);
         BeamTracer {
             objects,
             walk,
             links,
+            cells,
             options,
-            rectangles: OnceLock::new(),
+            view: OnceLock::new(),
         }
     }
 
@@ -289,91 +355,63 @@ impl<'a> BeamTracer<'a> {
         self.walk.tree()
     }
 
-    /// The screen rectangles of all objects for `camera`, made once for the
-    /// first camera seen; `None` for any other camera.
-    fn rectangles_for(&self, camera: &Camera) -> Option<&[ScreenRectangle]> {
-        let (made_for, rects) = self.rectangles.get_or_init(|| {
-            let rects = self
-                .tree()
-                .object_bounds
-                .iter()
-                .map(|b| screen_rectangle(camera, b))
-                .collect();
-            (camera.clone(), rects)
-        });
-        same_camera(made_for, camera).then_some(rects.as_slice())
+    /// The objects seen from `camera`, made once for the first camera
+    /// asked for; `None` for any other camera.
+    fn view_for(&self, camera: &Camera) -> Option<&CameraView> {
+        let view = self
+            .view
+            .get_or_init(|| CameraView::new(camera, self.objects, self.tree(), &self.cells));
+        view.is_for(camera).then_some(view)
     }
 
-    fn neighbour(&self, leaf: NodeId, face: Face, stats: &mut TraceStats) -> Option<NodeId> {
+    /// The equal-or-larger neighbour of cell `cell` across `face`: the cell
+    /// holding it, or a node above the cut to enter.
+    fn neighbour(&self, cell: NodeId, face: Face, stats: &mut TraceStats) -> Option<NodeId> {
         stats.beam.neighbour_lookups += 1;
         stats.primary.neighbour_lookups += 1;
-        match &self.links {
-            Some(links) => links.neighbour(leaf, face),
+        let node = match &self.links {
+            Some(links) => links.neighbour(cell, face),
             None => self
                 .tree()
-                .neighbour_samet(leaf, face, &mut stats.primary.levels_climbed),
-        }
+                .neighbour_samet(cell, face, &mut stats.primary.levels_climbed),
+        }?;
+        Some(self.cells.cell_of(node).unwrap_or(node))
     }
 
-    /// Pushes a beam into `leaf` with the part of `samples` inside `polygon`
-    /// (all of them when `uncut`: the polygon is the one they were listed
-    /// in); a small section lists its samples, a listed beam shrinks to
-    /// their bounding box, and a beam with no sample is dropped.
+    /// Pushes a beam into `cell` with the part of `samples` inside `polygon`
+    /// (all of them when `uncut`: the polygon is the one they were masked
+    /// in); a small section masks its samples, a masked beam shrinks to
+    /// their bounding box, and a beam with fewer than `threshold` samples
+    /// hands them over (none: it ends).
     fn push(
         &self,
         t: &mut TileTrace,
-        leaf: NodeId,
+        cell: NodeId,
         polygon: ConvexPolygon,
         samples: &Samples,
         uncut: bool,
     ) {
-        let eps = t.eps;
-        let list: Vec<u32> = match samples {
-            Samples::List(parent) if uncut => {
-                t.new_beam(leaf, polygon, Samples::List(Rc::clone(parent)));
+        match samples {
+            Samples::Mask(parent) if uncut => {
+                t.new_beam(cell, polygon, Samples::Mask(Rc::clone(parent)));
                 return;
             }
-            Samples::All if polygon.area() >= self.options.list_below_cells * t.cell_area => {
-                t.new_beam(leaf, polygon, Samples::All);
+            Samples::All if polygon.area() >= self.options.mask_below_cells * t.cell_area => {
+                t.new_beam(cell, polygon, Samples::All);
                 return;
             }
-            Samples::All => {
-                let mut list = Vec::new();
-                scan::for_each_sample(t.grid, t.tile, &polygon, eps, |a, b, _| {
-                    list.push(t.tile.slot(a, b) as u32)
-                });
-                t.stats.beam.samples_enumerated += list.len() as u64;
-                list
-            }
-            Samples::List(parent) => {
-                let (lo, hi) = polygon.bounds();
-                let (lo, hi) = ((lo.0 - eps, lo.1 - eps), (hi.0 + eps, hi.1 + eps));
-                parent
-                    .iter()
-                    .copied()
-                    .filter(|&s| {
-                        let p = t.points[s as usize];
-                        lo.0 <= p.0
-                            && p.0 <= hi.0
-                            && lo.1 <= p.1
-                            && p.1 <= hi.1
-                            && polygon.contains_widened(p, eps)
-                    })
-                    .collect()
-            }
-        };
-        if list.is_empty() || list.len() < self.options.threshold {
-            self.hand_off(t, &list, leaf, false, t.next_id);
+            _ => {}
+        }
+        let mask = t.inside(&polygon, samples);
+        if mask.count() < self.options.threshold.max(1) {
+            self.hand_off(t, &mask, cell, false, t.next_id);
             return;
         }
-        let (lo, hi) = bounding_box(list.iter().map(|&s| t.points[s as usize]));
-        let polygon = polygon.clip_all(
-            ConvexPolygon::rectangle(lo.0 - eps, lo.1 - eps, hi.0 + eps, hi.1 + eps).edges(),
-        );
-        t.new_beam(leaf, polygon, Samples::List(Rc::new(list)));
+        let polygon = t.shrink(polygon, &mask);
+        t.new_beam(cell, polygon, Samples::Mask(Rc::new(mask.trimmed())));
     }
 
-    /// Sends `polygon` into `node` through its face `face`: to the node itself if it is a leaf, else, level by
+    /// Sends `polygon` into `node` through its face `face`: to the node itself if it is a cell, else, level by
     /// level, into the children on that face whose face rectangle the beam
     /// meets (a split when it meets several).
     fn enter(
@@ -388,7 +426,7 @@ impl<'a> BeamTracer<'a> {
         // Entering through `face`, the rays move away from it.
         let sign = -exit_sign(face);
         let n = self.tree().node(node);
-        if n.is_leaf() {
+        if self.cells.is_cell(node) {
             self.push(t, node, polygon, samples, uncut);
             return;
         }
@@ -410,14 +448,15 @@ impl<'a> BeamTracer<'a> {
 
     /// The initial beams of the tile.
     fn start(&self, t: &mut TileTrace) {
-        let (camera, tile, k) = (&t.grid.camera, t.tile, t.grid.k);
+        let (camera, tile, k) = (&t.grid.camera, t.lattice.tile, t.grid.k);
         let (x0, y0) = camera.lattice_point(tile.a0 as f64, tile.b0 as f64, k);
         let (x1, y1) = camera.lattice_point(tile.a1 as f64, tile.b1 as f64, k);
         let screen = ConvexPolygon::rectangle(x0, y1, x1, y0);
         let root = self.tree().root();
         if root.bounds.contains(camera.eye) {
             let leaf = self.tree().leaf_at_point(camera.eye);
-            self.push(t, leaf, screen, &Samples::All, false);
+            let cell = self.cells.cell_of(leaf).expect("every leaf lies in a cell");
+            self.push(t, cell, screen, &Samples::All, false);
             return;
         }
         for face in Face::ALL {
@@ -438,47 +477,65 @@ impl<'a> BeamTracer<'a> {
         }
     }
 
-    /// Tests the beam's samples against its occupied leaf; returns the
+    /// Tests the beam's samples against its occupied cell; returns the
     /// samples still unfinished.
-    fn test_samples(&self, t: &mut TileTrace, beam: Beam) -> Vec<u32> {
+    fn test_samples(&self, t: &mut TileTrace, beam: Beam) -> SampleMask {
         let timer = t.timer(&self.options);
-        let mut found: Vec<u32> = match beam.samples {
-            Samples::All => {
-                let mut found = Vec::new();
-                scan::for_each_sample(t.grid, t.tile, &beam.polygon, t.eps, |a, b, _| {
-                    found.push(t.tile.slot(a, b) as u32)
-                });
-                t.stats.beam.samples_enumerated += found.len() as u64;
-                found
-            }
-            Samples::List(list) => Rc::try_unwrap(list).unwrap_or_else(|shared| (*shared).clone()),
+        let mut mask = match beam.samples {
+            Samples::All => t.inside(&beam.polygon, &Samples::All),
+            Samples::Mask(mask) => Rc::try_unwrap(mask).unwrap_or_else(|shared| (*shared).clone()),
         };
         stop_timer(timer, &mut t.stats.beam.enumeration_nanos);
         let timer = t.timer(&self.options);
-        // Samples another beam already tested against this leaf are not tested again.
-        let mut fresh = Vec::with_capacity(found.len());
-        for &slot in &found {
-            let s = slot as usize;
-            t.trace(s, 1, beam.id);
-            if t.last_leaf[s] == beam.leaf {
-                t.stats.beam.samples_tested_again += 1;
-            } else {
-                t.last_leaf[s] = beam.leaf;
-                fresh.push(s);
-            }
+        if t.traces.is_some() {
+            mask.for_each(|s| t.trace(s, 1, beam.id));
         }
-        // Each object is tested only by the samples inside its box's screen
-        // rectangle: a ray outside it cannot meet the box.
-        let rects = self.rectangles_for(&t.grid.camera);
-        for &o in self.tree().objects(beam.leaf) {
-            let rect = match rects {
-                Some(rects) => rects[o as usize],
-                None => screen_rectangle(&t.grid.camera, &self.tree().object_bounds[o as usize]),
+        t.visit += 1;
+        let (cell, visit) = (beam.cell, t.visit);
+        t.hit_now.clear();
+        // Each object, nearest first, is tested only by the samples inside
+        // its screen rectangle whose best hit is not nearer than its box.
+        let own_view;
+        let view = match self.view_for(&t.grid.camera) {
+            Some(view) => view,
+            None => {
+                own_view = CameraView::new(&t.grid.camera, self.objects, self.tree(), &self.cells);
+                &own_view
+            }
+        };
+        // The samples still to test in this visit: a sample leaves once its
+        // best hit is nearer than the next object's box (then than all the
+        // rest, nearer first), or once another visit tested it here.
+        let mut pending = std::mem::take(&mut t.pending);
+        pending.clone_from(&mask);
+        let mut pending_count = pending.count();
+        let (lo, hi) = beam.polygon.bounds();
+        for &o in self.cells.objects_in(&view.by_distance, cell) {
+            if pending_count == 0 {
+                break;
+            }
+            let (rect, near) = (view.rectangles[o as usize], view.near[o as usize]);
+            if rect.max.0 < lo.0 - t.eps
+                || rect.min.0 > hi.0 + t.eps
+                || rect.max.1 < lo.1 - t.eps
+                || rect.min.1 > hi.1 + t.eps
+            {
+                continue;
+            }
+            let (Some(columns), Some(rows)) = (
+                t.lattice.columns_meeting(rect.min.0, rect.max.0),
+                t.lattice.rows_meeting(rect.min.1, rect.max.1),
+            ) else {
+                continue;
             };
             let object = &self.objects[o as usize];
-            for &s in &fresh {
-                if !rect.contains(t.points[s]) {
-                    continue;
+            pending_count -= pending.retain_in(rows, columns, |s| {
+                if t.best[s].is_some_and(|hit| hit.t < near) || !t.first_test_here(s, cell, visit) {
+                    return false;
+                }
+                let p = t.points[s];
+                if !rect.contains(p) || !view.silhouette_holds(o as usize, p) {
+                    return true;
                 }
                 t.stats.primary.intersection_tests += 1;
                 t.trace(s, 1, beam.id);
@@ -491,120 +548,55 @@ impl<'a> BeamTracer<'a> {
                             object: o,
                         }),
                     );
+                    t.hit_now.push(s as u32);
                 }
+                true
+            });
+        }
+        t.pending = pending;
+        let bounds = self.tree().node(cell).bounds;
+        for i in 0..t.hit_now.len() {
+            let s = t.hit_now[i] as usize;
+            let ray = t.ray(s);
+            if t.best[s].is_some_and(|hit| hit.t <= bounds.slab_unclipped(&ray).1) {
+                mask.remove(s);
             }
         }
-        let bounds = self.tree().node(beam.leaf).bounds;
-        found.retain(|&slot| {
-            let s = slot as usize;
-            match t.best[s] {
-                Some(hit) => hit.t > bounds.slab_unclipped(&t.ray(s)).1,
-                None => true,
-            }
-        });
         stop_timer(timer, &mut t.stats.beam.intersection_nanos);
-        found
+        mask
     }
 
     /// Marks the samples of a beam piece that leaves the scene as carried by
     /// beam `id` (for `--show beams`).
     fn mark_leaving(&self, t: &mut TileTrace, piece: &ConvexPolygon, samples: &Samples, id: u32) {
-        let mut inside = Vec::new();
-        match samples {
-            Samples::All => scan::for_each_sample(t.grid, t.tile, piece, t.eps, |a, b, _| {
-                inside.push(t.tile.slot(a, b))
-            }),
-            Samples::List(list) => inside.extend(
-                list.iter()
-                    .map(|&s| s as usize)
-                    .filter(|&s| piece.contains_widened(t.points[s], t.eps)),
-            ),
-        }
-        for s in inside {
-            t.trace(s, 0, id);
-        }
+        t.inside(piece, samples).for_each(|s| t.trace(s, 0, id));
     }
 
-    /// Finishes these samples one by one, from `leaf` (or from the leaf
+    /// Finishes these samples one by one, from `cell` (or from the leaf
     /// after it, when the samples were already tested against it).
-    fn hand_off(&self, t: &mut TileTrace, samples: &[u32], leaf: NodeId, tested: bool, id: u32) {
-        if samples.is_empty() {
-            return;
-        }
+    fn hand_off(
+        &self,
+        t: &mut TileTrace,
+        samples: &SampleMask,
+        cell: NodeId,
+        tested: bool,
+        id: u32,
+    ) {
         let timer = t.timer(&self.options);
-        t.stats.beam.rays_handed_off += samples.len() as u64;
-        for &slot in samples {
-            let s = slot as usize;
+        samples.for_each(|s| {
+            t.stats.beam.rays_handed_off += 1;
             let ray = t.ray(s);
             let counters = &mut t.stats.primary;
             let before = counters.intersection_tests + counters.traversal_steps;
             t.best[s] = if tested {
-                self.walk.trace_after(leaf, &ray, t.best[s], counters)
+                self.walk.trace_after(cell, &ray, t.best[s], counters)
             } else {
-                self.walk.trace_from(leaf, &ray, t.best[s], counters)
+                self.walk.trace_from(cell, &ray, t.best[s], counters)
             };
             let cost = counters.intersection_tests + counters.traversal_steps - before;
             t.trace(s, cost, id);
-        }
+        });
         stop_timer(timer, &mut t.stats.beam.handoff_nanos);
-    }
-}
-
-/// An axis-aligned screen rectangle, or the whole screen.
-#[derive(Clone, Copy)]
-struct ScreenRectangle {
-    min: Point,
-    max: Point,
-}
-
-impl ScreenRectangle {
-    #[inline]
-    fn contains(&self, p: Point) -> bool {
-        self.min.0 <= p.0 && p.0 <= self.max.0 && self.min.1 <= p.1 && p.1 <= self.max.1
-    }
-}
-
-/// Whether two cameras are the same to the bit.
-fn same_camera(a: &Camera, b: &Camera) -> bool {
-    let bits = |c: &Camera| {
-        [c.eye, c.forward, c.right, c.up].map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
-    };
-    bits(a) == bits(b)
-}
-
-/// The screen rectangle holding the projection of `bounds`, grown by a
-/// relative 10^-9 (the whole screen when the box reaches the eye plane).
-fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
-    let everything = ScreenRectangle {
-        min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
-        max: (f64::INFINITY, f64::INFINITY),
-    };
-    let pick = |bit: bool, lo: f64, hi: f64| if bit { hi } else { lo };
-    let mut corners = [(0.0, 0.0); 8];
-    for (i, corner) in corners.iter_mut().enumerate() {
-        let c = Vec3::new(
-            pick(i & 1 != 0, bounds.min.x, bounds.max.x),
-            pick(i & 2 != 0, bounds.min.y, bounds.max.y),
-            pick(i & 4 != 0, bounds.min.z, bounds.max.z),
-        );
-        match camera.project_direction(c - camera.eye) {
-            Some(p) => *corner = p,
-            None => return everything,
-        }
-    }
-    let (min, max) = bounding_box(corners.into_iter());
-    // Far above the rounding of the projections, like the beams' tolerance.
-    let grow = 1e-9
-        * (1.0
-            + min
-                .0
-                .abs()
-                .max(min.1.abs())
-                .max(max.0.abs())
-                .max(max.1.abs()));
-    ScreenRectangle {
-        min: (min.0 - grow, min.1 - grow),
-        max: (max.0 + grow, max.1 + grow),
     }
 }
 
@@ -652,13 +644,22 @@ impl PrimaryVisibility for BeamTracer<'_> {
         let cell = grid.camera.pitch / grid.k as f64;
         let mut t = TileTrace {
             grid,
-            tile,
+            lattice: TileLattice::new(grid, tile),
             eps: 1e-9 * x0.abs().max(y0.abs()).max(1.0),
             cell_area: cell * cell,
             points: tile.cells().map(|(a, b)| grid.screen_point(a, b)).collect(),
             rays: vec![None; n],
             best: vec![None; n],
-            last_leaf: vec![NO_NODE; n],
+            tested: vec![
+                Tested {
+                    leaf: NO_NODE,
+                    visit: 0
+                };
+                n
+            ],
+            visit: 0,
+            hit_now: Vec::new(),
+            pending: SampleMask::empty_rows(tile.width(), 0, 0),
             stack: Vec::new(),
             stats,
             traces,
@@ -669,30 +670,31 @@ impl PrimaryVisibility for BeamTracer<'_> {
             t.stats.beam.leaves_visited += 1;
             t.stats.primary.leaves_visited += 1;
             t.stats.primary.traversal_steps += 1;
-            let node = *self.tree().node(beam.leaf);
-            let (leaf, polygon, id) = (beam.leaf, beam.polygon, beam.id);
-            let samples = if node.object_count > 0 {
+            let (cell, mut polygon, id) = (beam.cell, beam.polygon, beam.id);
+            let bounds = self.tree().node(cell).bounds;
+            let samples = if !self.cells.objects(cell).is_empty() {
                 let unfinished = self.test_samples(&mut t, beam);
-                if unfinished.len() < self.options.threshold.max(1) {
-                    self.hand_off(&mut t, &unfinished, leaf, true, id);
+                if unfinished.count() < self.options.threshold.max(1) {
+                    self.hand_off(&mut t, &unfinished, cell, true, id);
                     continue;
                 }
-                Samples::List(Rc::new(unfinished))
+                polygon = t.shrink(polygon, &unfinished);
+                Samples::Mask(Rc::new(unfinished.trimmed()))
             } else {
                 t.stats.primary.empty_leaves_visited += 1;
                 beam.samples
             };
             for face in Face::ALL {
-                if !can_exit_through(&grid.camera, &node.bounds, face) {
+                if !can_exit_through(&grid.camera, &bounds, face) {
                     continue;
                 }
                 let sign = exit_sign(face);
-                let piece = Footprint::new(&grid.camera, &node.bounds, face, sign).clip(&polygon);
+                let piece = Footprint::new(&grid.camera, &bounds, face, sign).clip(&polygon);
                 if piece.is_empty() {
                     continue;
                 }
                 let uncut = piece == polygon;
-                match self.neighbour(leaf, face, t.stats) {
+                match self.neighbour(cell, face, t.stats) {
                     Some(next) => self.enter(&mut t, next, face.opposite(), piece, &samples, uncut),
                     None if t.traces.is_some() => self.mark_leaving(&mut t, &piece, &samples, id),
                     None => {}

@@ -128,6 +128,26 @@ impl Polygon {
         self.bounds
     }
 
+    /// The corners of the region [`Polygon::intersect`] accepts: the points
+    /// of the polygon's plane over its projected vertices (the vertices
+    /// themselves when the polygon is planar).
+    pub fn accepted_outline(&self) -> Vec<Vec3> {
+        let drop = (self.u_axis + 2) % 3;
+        self.projected
+            .iter()
+            .map(|&(u, v)| {
+                let w = (self.plane_offset
+                    - self.normal[self.u_axis] * u
+                    - self.normal[self.v_axis] * v)
+                    / self.normal[drop];
+                Vec3::ZERO
+                    .with_axis(self.u_axis, u)
+                    .with_axis(self.v_axis, v)
+                    .with_axis(drop, w)
+            })
+            .collect()
+    }
+
     pub fn normal_at(&self, point: Vec3) -> Vec3 {
         let Some(normals) = &self.vertex_normals else {
             return self.normal;

@@ -1,0 +1,206 @@
+//! The cells beams travel through: a cut of the octree, each cell the
+//! largest node holding at most `max_objects` distinct objects, or a leaf.
+//!
+//! The paper's beams stop at the octree's leaves. A beam pays per cell it
+//! crosses (footprints, clipping, neighbours) and a leaf is sized for one
+//! ray, so in a finely divided octree beams shatter into pieces of a few
+//! samples. Inside a cell each object is tested only by the samples within
+//! its screen rectangle, so a beam can afford more objects per cell than a
+//! ray can: cutting the same octree higher up keeps beams whole for longer
+//! while secondary rays still walk its leaves. With `max_objects` at most
+//! the octree's own rule, the cells are exactly its leaves (the paper).
+//!
+//! Invariants: the cells partition the root box (every leaf lies in exactly
+//! one cell, every node on the way from the root to a cell is not one); a
+//! cell's objects are the union, ascending and without repeats, of the
+//! objects of the leaves below it.
+
+use crate::accel::octree::{NodeId, Octree, NO_NODE};
+
+pub struct BeamCells {
+    /// For every node, the cell holding it (itself or an ancestor), or
+    /// [`NO_NODE`] for the nodes above the cut.
+    cell_of: Vec<NodeId>,
+    /// For every node that is a cell, its objects as a range of `objects`.
+    ranges: Vec<(u32, u32)>,
+    objects: Vec<u32>,
+}
+
+impl BeamCells {
+    pub fn new(tree: &Octree, max_objects: usize) -> BeamCells {
+        let n = tree.nodes.len();
+        // Bottom up (children come after their parent): the distinct objects
+        // of every node that can be a cell, `None` for the others.
+        let mut below: Vec<Option<Vec<u32>>> = vec![None; n];
+        for id in (0..n).rev() {
+            let node = &tree.nodes[id];
+            below[id] = if node.is_leaf() {
+                Some(tree.objects(id as NodeId).to_vec())
+            } else {
+                let mut union = Vec::new();
+                let mut fits = true;
+                for octant in 0..8 {
+                    match &below[node.child(octant) as usize] {
+                        Some(objects) if union.len() <= max_objects => {
+                            union.extend_from_slice(objects)
+                        }
+                        _ => fits = false,
+                    }
+                }
+                union.sort_unstable();
+                union.dedup();
+                (fits && union.len() <= max_objects).then_some(union)
+            };
+        }
+        let mut cell_of = vec![NO_NODE; n];
+        let mut ranges = vec![(0, 0); n];
+        let mut objects = Vec::new();
+        // Top down: a node is a cell when it can be one and its parent is not.
+        for id in 0..n {
+            let parent = tree.nodes[id].parent;
+            if parent != NO_NODE && cell_of[parent as usize] != NO_NODE {
+                cell_of[id] = cell_of[parent as usize];
+            } else if let Some(list) = below[id].take() {
+                cell_of[id] = id as NodeId;
+                ranges[id] = (objects.len() as u32, (objects.len() + list.len()) as u32);
+                objects.extend(list);
+            }
+        }
+        BeamCells {
+            cell_of,
+            ranges,
+            objects,
+        }
+    }
+
+    /// The cell holding `node`, or `None` above the cut.
+    #[inline]
+    pub fn cell_of(&self, node: NodeId) -> Option<NodeId> {
+        let cell = self.cell_of[node as usize];
+        (cell != NO_NODE).then_some(cell)
+    }
+
+    #[inline]
+    pub fn is_cell(&self, node: NodeId) -> bool {
+        self.cell_of[node as usize] == node
+    }
+
+    /// The objects of cell `cell`, ascending.
+    #[inline]
+    pub fn objects(&self, cell: NodeId) -> &[u32] {
+        self.objects_in(&self.objects, cell)
+    }
+
+    /// The objects of cell `cell` in `table`: the cells' own lists, or a
+    /// copy from [`BeamCells::sorted_by`].
+    #[inline]
+    pub fn objects_in<'t>(&self, table: &'t [u32], cell: NodeId) -> &'t [u32] {
+        let (from, to) = self.ranges[cell as usize];
+        &table[from as usize..to as usize]
+    }
+
+    /// The cells' lists, each sorted by `key[object]`, then by object.
+    pub fn sorted_by(&self, key: &[f64]) -> Vec<u32> {
+        let mut table = self.objects.clone();
+        for &(from, to) in self.ranges.iter().filter(|r| r.0 < r.1) {
+            table[from as usize..to as usize]
+                .sort_by(|&a, &b| key[a as usize].total_cmp(&key[b as usize]).then(a.cmp(&b)));
+        }
+        table
+    }
+
+    pub fn count(&self) -> usize {
+        (0..self.cell_of.len() as NodeId)
+            .filter(|&id| self.is_cell(id))
+            .count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::octree::OctreeOptions;
+    use crate::geometry::{Primitive, Sphere};
+    use crate::random::SplitMix64;
+
+    fn tree() -> Octree {
+        let mut rng = SplitMix64(11);
+        let spheres: Vec<Primitive> = (0..300)
+            .map(|_| Primitive::Sphere(Sphere::new(rng.in_cube(5.0), 0.05 + 0.2 * rng.unit())))
+            .collect();
+        Octree::build(
+            &spheres,
+            OctreeOptions {
+                max_objects: 2,
+                max_depth: 8,
+                exact_overlap: false,
+            },
+        )
+    }
+
+    /// Every leaf in one cell, nothing above the cut, and each cell's
+    /// objects the ascending union of its leaves'.
+    fn check(tree: &Octree, cells: &BeamCells, max_objects: usize) {
+        for (id, node) in tree.nodes.iter().enumerate() {
+            let id = id as NodeId;
+            let cell = cells.cell_of(id);
+            if node.is_leaf() {
+                assert!(cell.is_some());
+            }
+            if let Some(cell) = cell {
+                // The cell is the node itself or an ancestor, and its parent is above the cut.
+                let mut up = id;
+                while up != cell {
+                    up = tree.node(up).parent;
+                    assert_ne!(up, NO_NODE);
+                }
+                let parent = tree.node(cell).parent;
+                assert!(parent == NO_NODE || cells.cell_of(parent).is_none());
+            }
+            if cells.is_cell(id) {
+                let mut union = Vec::new();
+                let mut stack = vec![id];
+                while let Some(n) = stack.pop() {
+                    if tree.node(n).is_leaf() {
+                        union.extend_from_slice(tree.objects(n));
+                    } else {
+                        stack.extend((0..8).map(|o| tree.node(n).child(o)));
+                    }
+                }
+                union.sort_unstable();
+                union.dedup();
+                assert_eq!(cells.objects(id), union.as_slice());
+                assert!(node.is_leaf() || union.len() <= max_objects);
+            }
+        }
+    }
+
+    #[test]
+    fn cells_partition_the_tree_and_hold_their_leaves_objects() {
+        let tree = tree();
+        let leaves = tree.leaf_counts().0;
+        let mut previous = usize::MAX;
+        for max_objects in [0, 2, 8, 32, 1000] {
+            let cells = BeamCells::new(&tree, max_objects);
+            check(&tree, &cells, max_objects);
+            let count = cells.count();
+            assert!(count <= previous);
+            previous = count;
+            if max_objects <= 2 {
+                assert_eq!(
+                    count, leaves,
+                    "at the octree's own rule the cells are its leaves"
+                );
+            }
+        }
+        assert_eq!(previous, 1, "everything fits: the root is the one cell");
+        let cells = BeamCells::new(&tree, 32);
+        let key: Vec<f64> = (0..300).map(|o| ((o * 37) % 11) as f64).collect();
+        let table = cells.sorted_by(&key);
+        for id in (0..tree.nodes.len() as NodeId).filter(|&id| cells.is_cell(id)) {
+            let mut expected = cells.objects(id).to_vec();
+            expected.sort_by_key(|&o| (((o * 37) % 11), o));
+            assert_eq!(cells.objects_in(&table, id), expected.as_slice());
+        }
+    }
+}

@@ -1,0 +1,434 @@
+//! Object culling for beams: what a beam needs to know of every object for
+//! one camera, so that in a cell each object is tested only by the samples
+//! that can hit it (the "beam-object" culling of Heckbert & Hanrahan 1984,
+//! reduced to rectangles and distances).
+//!
+//! - the *screen rectangle* of the object's (grown) box: a ray through a
+//!   screen point outside it cannot meet the box;
+//! - its *silhouette*, where the object's shape allows a cheap exact one: the
+//!   screen points whose rays pass within the (grown) radius of a sphere, or
+//!   those whose rays pass inside every plane through the eye and an edge of
+//!   a convex polygon (the region its intersection test accepts);
+//! - the *distance* from the eye to the box, less the octree's margin: no
+//!   hit on the object comes earlier, so a sample whose best hit is already
+//!   nearer skips it;
+//! - each cell's objects *nearest first*, so that near hits come first and
+//!   make the distance test cut the most.
+//!
+//! Invariant: every test is conservative (rectangles and silhouettes grown
+//! by a relative 10^-9, far above the rounding of projections and of the
+//! intersection routines; distances shrunk by the octree's margin); the
+//! order only changes
+//! which tests are skipped, never a sample's first hit (ties are broken by
+//! object index whatever the order).
+
+use super::cells::BeamCells;
+use super::convex::{ConvexPolygon, HalfPlane, Point};
+use crate::accel::octree::Octree;
+use crate::geometry::Primitive;
+use crate::math::{Aabb, Vec3};
+use crate::scene::Camera;
+
+/// The objects seen from one camera.
+pub struct CameraView {
+    pub camera: Camera,
+    pub rectangles: Vec<ScreenRectangle>,
+    silhouettes: Vec<Silhouette>,
+    /// The half-planes of the convex silhouettes.
+    edges: Vec<HalfPlane>,
+    /// Lower bound on the `t` of any hit of each object on a primary ray.
+    pub near: Vec<f64>,
+    /// The cells' objects, each cell's nearest first (a table for
+    /// [`BeamCells::objects_in`]).
+    pub by_distance: Vec<u32>,
+}
+
+impl CameraView {
+    pub fn new(
+        camera: &Camera,
+        objects: &[Primitive],
+        tree: &Octree,
+        cells: &BeamCells,
+    ) -> CameraView {
+        let near: Vec<f64> = tree
+            .object_bounds
+            .iter()
+            .map(|b| (distance(camera.eye, b) - tree.margin).max(0.0))
+            .collect();
+        let by_distance = cells.sorted_by(&near);
+        let mut edges = Vec::new();
+        let size = tree.root().bounds.diagonal();
+        let silhouettes: Vec<Silhouette> = objects
+            .iter()
+            .zip(&near)
+            .map(|(o, &near)| Silhouette::new(camera, o, tree.margin, near, size, &mut edges))
+            .collect();
+        // The box's rectangle, cut to the part of the screen a convex
+        // silhouette leaves (a polygon reaching behind the eye has a whole-screen box).
+        let (lo, hi) = (
+            camera.lattice_point(-1.0, camera.height as f64 + 1.0, 1),
+            camera.lattice_point(camera.width as f64 + 1.0, -1.0, 1),
+        );
+        let screen = ConvexPolygon::rectangle(lo.0, lo.1, hi.0, hi.1);
+        let rectangles = tree
+            .object_bounds
+            .iter()
+            .zip(&silhouettes)
+            .map(|(b, silhouette)| {
+                let rectangle = screen_rectangle(camera, b);
+                let Silhouette::Convex { first, len, eps } = *silhouette else {
+                    return rectangle;
+                };
+                let grown = edges[first as usize..(first + len as u32) as usize]
+                    .iter()
+                    .map(|e| HalfPlane { c: e.c + eps, ..*e });
+                let seen = screen.clip_sequence(grown, false);
+                if seen.is_empty() {
+                    return ScreenRectangle::NOTHING;
+                }
+                let (seen_lo, seen_hi) = seen.bounds();
+                let grow =
+                    1e-9 * (1.0 + lo.0.abs().max(lo.1.abs()).max(hi.0.abs()).max(hi.1.abs()));
+                ScreenRectangle {
+                    min: (
+                        rectangle.min.0.max(seen_lo.0 - grow),
+                        rectangle.min.1.max(seen_lo.1 - grow),
+                    ),
+                    max: (
+                        rectangle.max.0.min(seen_hi.0 + grow),
+                        rectangle.max.1.min(seen_hi.1 + grow),
+                    ),
+                }
+            })
+            .collect();
+        CameraView {
+            camera: camera.clone(),
+            rectangles,
+            silhouettes,
+            edges,
+            near,
+            by_distance,
+        }
+    }
+
+    /// Whether a ray through screen point `p` can meet object `o`, by its
+    /// silhouette (the rectangle is tested apart).
+    #[inline]
+    pub fn silhouette_holds(&self, o: usize, p: Point) -> bool {
+        match self.silhouettes[o] {
+            Silhouette::Unknown => true,
+            Silhouette::Sphere { centre, threshold } => {
+                let d = self.camera.direction(p.0, p.1);
+                let along = centre.dot(d);
+                along * along >= threshold * d.dot(d)
+            }
+            Silhouette::Convex { first, len, eps } => self.edges
+                [first as usize..first as usize + len as usize]
+                .iter()
+                .all(|e| e.value(p) >= -eps),
+        }
+    }
+
+    /// Whether this view was made for `camera` (the same to the bit).
+    pub fn is_for(&self, camera: &Camera) -> bool {
+        let bits = |c: &Camera| {
+            [c.eye, c.forward, c.right, c.up].map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+        };
+        bits(&self.camera) == bits(camera)
+    }
+}
+
+/// An object's silhouette on the screen, for [`CameraView::silhouette_holds`].
+#[derive(Clone, Copy)]
+enum Silhouette {
+    /// None known: only the rectangle is tested.
+    Unknown,
+    /// The rays `d` from the eye with `(centre . d)^2 >= threshold |d|^2`,
+    /// `centre` taken from the eye: those within the grown radius.
+    Sphere { centre: Vec3, threshold: f64 },
+    /// Screen points within `eps` of half-planes `first .. first + len`.
+    Convex { first: u32, len: u8, eps: f64 },
+}
+
+/// Room for the half-planes of a convex silhouette.
+const MAX_SILHOUETTE_EDGES: usize = 8;
+
+impl Silhouette {
+    /// `near`: the object box's distance from the eye; `size`: the scene's.
+    fn new(
+        camera: &Camera,
+        object: &Primitive,
+        margin: f64,
+        near: f64,
+        size: f64,
+        edges: &mut Vec<HalfPlane>,
+    ) -> Silhouette {
+        match object {
+            Primitive::Sphere(s) => {
+                let centre = s.centre - camera.eye;
+                let distance2 = centre.length_squared();
+                let radius = s.radius + margin + 1e-9 * distance2.sqrt();
+                // Far from the eye only: inside, every ray meets it.
+                if distance2 <= radius * radius * (1.0 + 1e-6) {
+                    return Silhouette::Unknown;
+                }
+                Silhouette::Sphere {
+                    centre,
+                    threshold: distance2 - radius * radius - 1e-9 * distance2,
+                }
+            }
+            Primitive::Polygon(p) => {
+                Silhouette::convex(camera, &p.accepted_outline(), near, size, edges)
+            }
+            Primitive::Cone(_) => Silhouette::Unknown,
+        }
+    }
+
+    /// The rays through a convex outline: for each edge, the plane through
+    /// the eye and the edge, as a half-plane of screen points (the ray of
+    /// `(x, y)` is `forward + right x + up y`, linear in `x` and `y`). Used
+    /// when the outline is well away from the eye and every corner lies on
+    /// the inner side of every edge's plane (then every ray through the
+    /// region inside the outline passes them all); edges that subtend too
+    /// small an angle for their plane to be accurate are left out, which
+    /// only grows the region.
+    fn convex(
+        camera: &Camera,
+        outline: &[Vec3],
+        near: f64,
+        size: f64,
+        edges: &mut Vec<HalfPlane>,
+    ) -> Silhouette {
+        let n = outline.len();
+        if n < 3 || near <= 1e-6 * size {
+            return Silhouette::Unknown;
+        }
+        let from_eye: Vec<Vec3> = outline.iter().map(|&v| v - camera.eye).collect();
+        let centroid = from_eye.iter().fold(Vec3::ZERO, |acc, &v| acc + v) * (1.0 / n as f64);
+        let mut planes = Vec::with_capacity(n);
+        let mut side = 0.0;
+        for i in 0..n {
+            let (a, b) = (from_eye[i], from_eye[(i + 1) % n]);
+            let normal = a.cross(b);
+            let length = normal.length();
+            if length.is_nan() || length <= 1e-6 * a.length() * b.length() {
+                continue;
+            }
+            let normal = normal * (1.0 / length);
+            let centre_side = normal.dot(centroid);
+            if side == 0.0 {
+                side = centre_side.signum();
+            }
+            if centre_side * side <= 1e-9 * centroid.length() {
+                return Silhouette::Unknown;
+            }
+            planes.push(normal * side);
+        }
+        let holds_corners = planes.iter().all(|normal| {
+            from_eye
+                .iter()
+                .all(|&v| normal.dot(v) >= -1e-12 * v.length())
+        });
+        if planes.is_empty() || !holds_corners || planes.len() > MAX_SILHOUETTE_EDGES {
+            return Silhouette::Unknown;
+        }
+        let first = edges.len() as u32;
+        edges.extend(planes.iter().map(|normal| HalfPlane {
+            c: normal.dot(camera.forward),
+            nx: normal.dot(camera.right),
+            ny: normal.dot(camera.up),
+        }));
+        // The unit normals' dot with the ray, whose length is at most the
+        // screen corner's, within a relative 10^-9.
+        let corner = camera.lattice_point(0.0, 0.0, 1);
+        let longest = camera.direction(corner.0, corner.1).length();
+        Silhouette::Convex {
+            first,
+            len: planes.len() as u8,
+            eps: 1e-9 * longest,
+        }
+    }
+}
+
+/// Euclidean distance from `p` to the box (0 inside).
+fn distance(p: Vec3, b: &Aabb) -> f64 {
+    let gap = |v: f64, lo: f64, hi: f64| (lo - v).max(v - hi).max(0.0);
+    Vec3::new(
+        gap(p.x, b.min.x, b.max.x),
+        gap(p.y, b.min.y, b.max.y),
+        gap(p.z, b.min.z, b.max.z),
+    )
+    .length()
+}
+
+/// `(min, max)` corners of the bounding box of some points.
+fn bounding_box(points: impl Iterator<Item = Point>) -> (Point, Point) {
+    points.fold(
+        (
+            (f64::INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| {
+            (
+                (lo.0.min(p.0), lo.1.min(p.1)),
+                (hi.0.max(p.0), hi.1.max(p.1)),
+            )
+        },
+    )
+}
+
+/// An axis-aligned screen rectangle, or the whole screen.
+#[derive(Clone, Copy)]
+pub struct ScreenRectangle {
+    pub min: Point,
+    pub max: Point,
+}
+
+impl ScreenRectangle {
+    /// Holds no point.
+    const NOTHING: ScreenRectangle = ScreenRectangle {
+        min: (f64::INFINITY, f64::INFINITY),
+        max: (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    };
+
+    #[inline]
+    pub fn contains(&self, p: Point) -> bool {
+        self.min.0 <= p.0 && p.0 <= self.max.0 && self.min.1 <= p.1 && p.1 <= self.max.1
+    }
+}
+
+/// The screen rectangle holding the projection of `bounds`, grown by a
+/// relative 10^-9 (the whole screen when the box reaches the eye plane).
+fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
+    let everything = ScreenRectangle {
+        min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        max: (f64::INFINITY, f64::INFINITY),
+    };
+    let pick = |bit: bool, lo: f64, hi: f64| if bit { hi } else { lo };
+    let mut corners = [(0.0, 0.0); 8];
+    for (i, corner) in corners.iter_mut().enumerate() {
+        let c = Vec3::new(
+            pick(i & 1 != 0, bounds.min.x, bounds.max.x),
+            pick(i & 2 != 0, bounds.min.y, bounds.max.y),
+            pick(i & 4 != 0, bounds.min.z, bounds.max.z),
+        );
+        match camera.project_direction(c - camera.eye) {
+            Some(p) => *corner = p,
+            None => return everything,
+        }
+    }
+    let (min, max) = bounding_box(corners.into_iter());
+    // Far above the rounding of the projections, like the beams' tolerance.
+    let grow = 1e-9
+        * (1.0
+            + min
+                .0
+                .abs()
+                .max(min.1.abs())
+                .max(max.0.abs())
+                .max(max.1.abs()));
+    ScreenRectangle {
+        min: (min.0 - grow, min.1 - grow),
+        max: (max.0 + grow, max.1 + grow),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::octree::OctreeOptions;
+    use crate::geometry::{Polygon, Sphere};
+    use crate::random::SplitMix64;
+    use crate::scene::View;
+
+    /// Spheres, triangles, tilted squares and concave polygons around the origin.
+    fn objects(rng: &mut SplitMix64) -> Vec<Primitive> {
+        let mut objects = Vec::new();
+        for i in 0..60 {
+            let c = rng.in_cube(3.0);
+            let (a, b) = (rng.direction(), rng.direction());
+            let size = rng.range(0.05, 1.5);
+            let vertices = match i % 4 {
+                0 => {
+                    objects.push(Primitive::Sphere(Sphere::new(c, size * 0.5)));
+                    continue;
+                }
+                1 => vec![c, c + a * size, c + b * size],
+                2 => {
+                    let n = a.cross(b).normalize();
+                    let u = a.cross(n).normalize() * size;
+                    let v = n.cross(u);
+                    vec![c - u - v, c + u - v, c + u + v, c - u + v]
+                }
+                _ => {
+                    // An L, concave at its inner corner.
+                    let n = a.cross(b).normalize();
+                    let u = a.cross(n).normalize() * size;
+                    let v = n.cross(u);
+                    vec![
+                        c,
+                        c + u * 2.0,
+                        c + u * 2.0 + v,
+                        c + u + v,
+                        c + u + v * 2.0,
+                        c + v * 2.0,
+                    ]
+                }
+            };
+            if let Ok(p) = Polygon::new(vertices, None) {
+                objects.push(Primitive::Polygon(p));
+            }
+        }
+        objects
+    }
+
+    /// Every sample whose primary ray hits an object is inside its rectangle
+    /// and silhouette, at or past its distance.
+    #[test]
+    fn culling_never_rejects_a_hit() {
+        let mut hits = 0;
+        for seed in 0..12u64 {
+            let mut rng = SplitMix64(seed);
+            let objects = objects(&mut rng);
+            let tree = Octree::build(&objects, OctreeOptions::default());
+            let cells = BeamCells::new(&tree, 16);
+            let from = if seed % 3 == 0 {
+                rng.in_cube(2.0)
+            } else {
+                rng.direction() * rng.range(4.0, 12.0)
+            };
+            let view = View {
+                from,
+                at: rng.in_cube(1.0),
+                up: rng.direction(),
+                angle_degrees: rng.range(20.0, 120.0),
+                hither: 0.0,
+                width: 48,
+                height: 40,
+            };
+            let Ok(camera) = Camera::from_view(&view) else {
+                continue;
+            };
+            let culling = CameraView::new(&camera, &objects, &tree, &cells);
+            assert!(culling.is_for(&camera));
+            for b in 0..view.height {
+                for a in 0..view.width {
+                    let p = camera.lattice_point(a as f64 + 0.5, b as f64 + 0.5, 1);
+                    let ray = camera.primary_ray(p.0, p.1);
+                    for (o, object) in objects.iter().enumerate() {
+                        if let Some(t) = object.intersect(&ray) {
+                            hits += 1;
+                            assert!(culling.rectangles[o].contains(p), "seed {seed} object {o}");
+                            assert!(culling.silhouette_holds(o, p), "seed {seed} object {o}");
+                            assert!(culling.near[o] <= t, "seed {seed} object {o}");
+                        }
+                    }
+                }
+            }
+            // The silhouettes do cull: some object is rejected somewhere.
+            let rejected = (0..objects.len()).any(|o| !culling.silhouette_holds(o, (0.0, 0.0)));
+            assert!(rejected || objects.is_empty(), "seed {seed}");
+        }
+        assert!(hits > 5000, "{hits} hits");
+    }
+}
