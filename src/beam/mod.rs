@@ -216,7 +216,7 @@ struct Tested {
 const SKIPPED: u64 = 1 << 63;
 
 /// Everything one tile's traversal works with: the grid and tile, the
-/// membership tolerance, each sample's screen point, ray (made on first use),
+/// membership tolerance, each sample's screen point,
 /// best hit so far and last leaf tested, the stack of pending beams and the
 /// counters.
 struct TileTrace<'g> {
@@ -226,8 +226,7 @@ struct TileTrace<'g> {
     /// Area of one sample cell on the screen.
     cell_area: f64,
     points: Vec<Point>,
-    rays: Vec<Option<Ray>>,
-    best: Vec<Option<Hit>>,
+    best: &'g mut [Option<Hit>],
     tested: Vec<Tested>,
     /// Visits so far.
     visit: u64,
@@ -265,12 +264,13 @@ impl TileTrace<'_> {
         }
     }
 
-    fn ray(&mut self, s: usize) -> Ray {
-        *self.rays[s].get_or_insert_with(|| {
-            self.grid
-                .camera
-                .primary_ray(self.points[s].0, self.points[s].1)
-        })
+    /// The primary ray of sample `s` (made anew each time: a sample is
+    /// tested about once, and a cache would cost more memory traffic).
+    #[inline]
+    fn ray(&self, s: usize) -> Ray {
+        self.grid
+            .camera
+            .primary_ray(self.points[s].0, self.points[s].1)
     }
 
     /// Whether sample `s` is to be tested against the objects of `leaf` in
@@ -642,14 +642,14 @@ impl PrimaryVisibility for BeamTracer<'_> {
             .camera
             .lattice_point(tile.a0 as f64, tile.b0 as f64, grid.k);
         let cell = grid.camera.pitch / grid.k as f64;
+        hits.fill(None);
         let mut t = TileTrace {
             grid,
             lattice: TileLattice::new(grid, tile),
             eps: 1e-9 * x0.abs().max(y0.abs()).max(1.0),
             cell_area: cell * cell,
-            points: tile.cells().map(|(a, b)| grid.screen_point(a, b)).collect(),
-            rays: vec![None; n],
-            best: vec![None; n],
+            points: grid.screen_points(tile),
+            best: hits,
             tested: vec![
                 Tested {
                     leaf: NO_NODE,
@@ -701,7 +701,6 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 }
             }
         }
-        hits.copy_from_slice(&t.best);
         stop_timer(timer, &mut t.stats.beam.total_nanos);
     }
 }

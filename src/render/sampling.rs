@@ -102,6 +102,24 @@ impl SampleGrid {
             .lattice_point(a as f64 + da, b as f64 + db, self.k)
     }
 
+    /// The screen points of a tile's samples, in its sample order (for the
+    /// regular pattern a column's `x` and a row's `y` are computed once:
+    /// the same values, since each depends on one coordinate only).
+    pub fn screen_points(&self, tile: &Tile) -> Vec<(f64, f64)> {
+        if self.jitter_seed.is_some() {
+            return tile.cells().map(|(a, b)| self.screen_point(a, b)).collect();
+        }
+        let xs: Vec<f64> = (tile.a0..tile.a1)
+            .map(|a| self.screen_point(a, tile.b0).0)
+            .collect();
+        (tile.b0..tile.b1)
+            .flat_map(|b| {
+                let y = self.screen_point(tile.a0, b).1;
+                xs.iter().map(move |&x| (x, y))
+            })
+            .collect()
+    }
+
     /// The primary ray of the sample in cell `(a, b)`.
     pub fn ray(&self, a: u32, b: u32) -> Ray {
         let (x, y) = self.screen_point(a, b);
@@ -129,6 +147,32 @@ impl SampleGrid {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn screen_points_are_the_samples_points() {
+        let view = crate::scene::View {
+            from: crate::math::Vec3::ZERO,
+            at: crate::math::Vec3::new(0.0, 1.0, 0.0),
+            up: crate::math::Vec3::new(0.0, 0.0, 1.0),
+            angle_degrees: 40.0,
+            hither: 0.0,
+            width: 21,
+            height: 13,
+        };
+        let camera = Camera::from_view(&view).unwrap();
+        for jitter in [None, Some(4)] {
+            let grid = SampleGrid::new(camera.clone(), 9, jitter);
+            let tile = Tile {
+                a0: 5,
+                b0: 7,
+                a1: 31,
+                b1: 20,
+            };
+            let expected: Vec<(f64, f64)> =
+                tile.cells().map(|(a, b)| grid.screen_point(a, b)).collect();
+            assert_eq!(grid.screen_points(&tile), expected);
+        }
+    }
+
     use super::*;
     use crate::math::Vec3;
     use crate::scene::View;
