@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Regenerates the figures and tables of the README's "Benchmarks" section
 # (docs/bench/): the paper's matrix as full renders, the same for primary
-# visibility alone, and primary visibility at 1, 4 and 16 samples per
-# pixel. About seven minutes on two cores.
+# visibility alone, primary visibility at 1, 4 and 16 samples per pixel,
+# and the beam tracer's matrix of the README's "Measured: how far the beam
+# tracer gets" (docs/bench/beam). About twelve minutes on two cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release
@@ -10,3 +11,6 @@ cargo build --release
 ./target/release/octobeam bench --primary-only --out docs/bench/primary-only "$@"
 ./target/release/octobeam bench --primary-only --spp 1,4,16 --resolutions 320x200,640x480 \
     --accels bvh-gs,octree-samet,octree-links,beam,bvh-sah --out docs/bench/spp "$@"
+./target/release/octobeam bench --primary-only --scenes paper-random,paper-cluster,balls-4,teapot-6 \
+    --accels octree-links,bvh-sah,beam --resolutions 320x200,640x480,1280x1024 --spp 1,4,16 \
+    --repeats 3 --out docs/bench/beam "$@"
