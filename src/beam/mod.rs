@@ -82,9 +82,9 @@ pub enum BeamNeighbours {
 pub struct BeamOptions {
     /// Below this many unfinished samples after an occupied cell, trace them
     /// one by one. Default 32, chosen by instruction counts (callgrind) of
-    /// primary visibility over balls-4, teapot-6 and the paper's two scenes
-    /// (see the README): with the default cells, 8, 32 and 128 are within 1 %
-    /// of each other everywhere.
+    /// primary visibility over balls-4 and the paper's two scenes (see the
+    /// README): with the default cells, 1, 8 and 32 are within 1 % of each
+    /// other everywhere measured, 128 up to 10 % worse (balls-4).
     pub threshold: usize,
     pub neighbours: BeamNeighbours,
     /// Beams travel through the largest octree nodes holding at most this
