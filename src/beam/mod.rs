@@ -204,23 +204,25 @@ pub struct BeamTracer<'a> {
     view: OnceLock<CameraView>,
 }
 
-/// The last leaf whose objects a sample was tested against, and in which
-/// visit (a beam's stay in a leaf); [`SKIPPED`] marks a later visit that
+/// The last cell whose objects a sample was tested against, and in which
+/// visit (a beam's stay in a cell); [`SKIPPED`] marks a later visit that
 /// left it out for that reason.
 #[derive(Clone, Copy)]
 struct Tested {
-    leaf: NodeId,
+    cell: NodeId,
     visit: u64,
 }
 
 const SKIPPED: u64 = 1 << 63;
 
 /// Everything one tile's traversal works with: the grid and tile, the
-/// membership tolerance, each sample's screen point,
-/// best hit so far and last leaf tested, the stack of pending beams and the
-/// counters.
+/// membership tolerance, the objects as the camera sees them, each sample's
+/// screen point, best hit so far and last cell tested, the stack of pending
+/// beams and the counters.
 struct TileTrace<'g> {
     grid: &'g SampleGrid,
+    /// The objects seen from the grid's camera.
+    view: &'g CameraView,
     lattice: TileLattice<'g>,
     eps: f64,
     /// Area of one sample cell on the screen.
@@ -273,14 +275,14 @@ impl TileTrace<'_> {
             .primary_ray(self.points[s].0, self.points[s].1)
     }
 
-    /// Whether sample `s` is to be tested against the objects of `leaf` in
+    /// Whether sample `s` is to be tested against the objects of `cell` in
     /// visit `visit`: not when another visit already tested it there (each
     /// such sample is counted once).
     #[inline]
-    fn first_test_here(&mut self, s: usize, leaf: NodeId, visit: u64) -> bool {
+    fn first_test_here(&mut self, s: usize, cell: NodeId, visit: u64) -> bool {
         let entry = &mut self.tested[s];
-        if entry.leaf != leaf {
-            *entry = Tested { leaf, visit };
+        if entry.cell != cell {
+            *entry = Tested { cell, visit };
             return true;
         }
         if entry.visit == visit {
@@ -306,13 +308,19 @@ impl TileTrace<'_> {
     }
 
     /// The samples inside `polygon` among those of `samples`.
-    fn inside(&mut self, polygon: &ConvexPolygon, samples: &Samples) -> SampleMask {
+    fn inside(&self, polygon: &ConvexPolygon, samples: &Samples) -> SampleMask {
         let within = match samples {
             Samples::All => None,
             Samples::Mask(mask) => Some(mask.as_ref()),
         };
-        let mask = samples_inside(&self.lattice, &self.points, polygon, self.eps, within);
-        if within.is_none() {
+        samples_inside(&self.lattice, &self.points, polygon, self.eps, within)
+    }
+
+    /// The same, counting the samples enumerated from the lattice (those of
+    /// a beam that carried all its samples implicitly).
+    fn enumerate(&mut self, polygon: &ConvexPolygon, samples: &Samples) -> SampleMask {
+        let mask = self.inside(polygon, samples);
+        if matches!(samples, Samples::All) {
             self.stats.beam.samples_enumerated += mask.count() as u64;
         }
         mask
@@ -402,7 +410,7 @@ impl<'a> BeamTracer<'a> {
             }
             _ => {}
         }
-        let mask = t.inside(&polygon, samples);
+        let mask = t.enumerate(&polygon, samples);
         if mask.count() < self.options.threshold.max(1) {
             self.hand_off(t, &mask, cell, false, t.next_id);
             return;
@@ -482,7 +490,7 @@ impl<'a> BeamTracer<'a> {
     fn test_samples(&self, t: &mut TileTrace, beam: Beam) -> SampleMask {
         let timer = t.timer(&self.options);
         let mut mask = match beam.samples {
-            Samples::All => t.inside(&beam.polygon, &Samples::All),
+            Samples::All => t.enumerate(&beam.polygon, &Samples::All),
             Samples::Mask(mask) => Rc::try_unwrap(mask).unwrap_or_else(|shared| (*shared).clone()),
         };
         stop_timer(timer, &mut t.stats.beam.enumeration_nanos);
@@ -495,14 +503,7 @@ impl<'a> BeamTracer<'a> {
         t.hit_now.clear();
         // Each object, nearest first, is tested only by the samples inside
         // its screen rectangle whose best hit is not nearer than its box.
-        let own_view;
-        let view = match self.view_for(&t.grid.camera) {
-            Some(view) => view,
-            None => {
-                own_view = CameraView::new(&t.grid.camera, self.objects, self.tree(), &self.cells);
-                &own_view
-            }
-        };
+        let view = t.view;
         // The samples still to test in this visit: a sample leaves once its
         // best hit is nearer than the next object's box (then than all the
         // rest, nearer first), or once another visit tested it here.
@@ -643,8 +644,17 @@ impl PrimaryVisibility for BeamTracer<'_> {
             .lattice_point(tile.a0 as f64, tile.b0 as f64, grid.k);
         let cell = grid.camera.pitch / grid.k as f64;
         hits.fill(None);
+        let own_view;
+        let view = match self.view_for(&grid.camera) {
+            Some(view) => view,
+            None => {
+                own_view = CameraView::new(&grid.camera, self.objects, self.tree(), &self.cells);
+                &own_view
+            }
+        };
         let mut t = TileTrace {
             grid,
+            view,
             lattice: TileLattice::new(grid, tile),
             eps: 1e-9 * x0.abs().max(y0.abs()).max(1.0),
             cell_area: cell * cell,
@@ -652,7 +662,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
             best: hits,
             tested: vec![
                 Tested {
-                    leaf: NO_NODE,
+                    cell: NO_NODE,
                     visit: 0
                 };
                 n
