@@ -108,12 +108,6 @@ impl BeamCells {
         }
         table
     }
-
-    pub fn count(&self) -> usize {
-        (0..self.cell_of.len() as NodeId)
-            .filter(|&id| self.is_cell(id))
-            .count()
-    }
 }
 
 #[cfg(test)]
@@ -183,7 +177,9 @@ mod tests {
         for max_objects in [0, 2, 8, 32, 1000] {
             let cells = BeamCells::new(&tree, max_objects);
             check(&tree, &cells, max_objects);
-            let count = cells.count();
+            let count = (0..tree.nodes.len() as NodeId)
+                .filter(|&id| cells.is_cell(id))
+                .count();
             assert!(count <= previous);
             previous = count;
             if max_objects <= 2 {

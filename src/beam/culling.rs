@@ -70,6 +70,7 @@ impl CameraView {
             camera.lattice_point(camera.width as f64 + 1.0, -1.0, 1),
         );
         let screen = ConvexPolygon::rectangle(lo.0, lo.1, hi.0, hi.1);
+        let grow = slack(lo, hi);
         let rectangles = tree
             .object_bounds
             .iter()
@@ -87,8 +88,6 @@ impl CameraView {
                     return ScreenRectangle::NOTHING;
                 }
                 let (seen_lo, seen_hi) = seen.bounds();
-                let grow =
-                    1e-9 * (1.0 + lo.0.abs().max(lo.1.abs()).max(hi.0.abs()).max(hi.1.abs()));
                 ScreenRectangle {
                     min: (
                         rectangle.min.0.max(seen_lo.0 - grow),
@@ -297,6 +296,12 @@ impl ScreenRectangle {
     }
 }
 
+/// A tolerance for screen coordinates up to these corners: far above their
+/// rounding, like the beams' own.
+fn slack(lo: Point, hi: Point) -> f64 {
+    1e-9 * (1.0 + lo.0.abs().max(lo.1.abs()).max(hi.0.abs()).max(hi.1.abs()))
+}
+
 /// The screen rectangle holding the projection of `bounds`, grown by a
 /// relative 10^-9 (the whole screen when the box reaches the eye plane).
 fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
@@ -318,15 +323,7 @@ fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
         }
     }
     let (min, max) = bounding_box(corners.into_iter());
-    // Far above the rounding of the projections, like the beams' tolerance.
-    let grow = 1e-9
-        * (1.0
-            + min
-                .0
-                .abs()
-                .max(min.1.abs())
-                .max(max.0.abs())
-                .max(max.1.abs()));
+    let grow = slack(min, max);
     ScreenRectangle {
         min: (min.0 - grow, min.1 - grow),
         max: (max.0 + grow, max.1 + grow),

@@ -95,16 +95,28 @@ impl SampleMask {
         self.bits.iter().all(|&w| w == 0)
     }
 
+    /// The rows (inclusive) of `rows` that this mask holds, `None` if none.
+    pub fn held_rows_in(&self, rows: (u32, u32)) -> Option<(u32, u32)> {
+        let held = self.rows();
+        let (first, last) = (rows.0.max(held.start), rows.1.min(held.end.wrapping_sub(1)));
+        (!held.is_empty() && first <= last).then_some((first, last))
+    }
+
+    /// The held rows of `rows` and the words of `columns` (inclusive
+    /// ranges), `None` when either is empty.
+    fn span(&self, rows: (u32, u32), columns: (u32, u32)) -> Option<((u32, u32), (u32, u32))> {
+        let rows = self.held_rows_in(rows)?;
+        (columns.0 <= columns.1)
+            .then(|| (rows, (columns.0 / 64, (columns.1 / 64).min(self.words - 1))))
+    }
+
     /// Calls `visit(slot)` for every sample of rows `rows` and columns
     /// `columns` (inclusive ranges), row by row, left to right.
     #[inline]
     pub fn for_each_in(&self, rows: (u32, u32), columns: (u32, u32), mut visit: impl FnMut(usize)) {
-        let held = self.rows();
-        let (first, last) = (rows.0.max(held.start), rows.1.min(held.end.wrapping_sub(1)));
-        if held.is_empty() || first > last || columns.0 > columns.1 {
+        let Some(((first, last), (w0, w1))) = self.span(rows, columns) else {
             return;
-        }
-        let (w0, w1) = (columns.0 / 64, (columns.1 / 64).min(self.words - 1));
+        };
         for row in first..=last {
             for w in w0..=w1 {
                 let mut bits = self.word(row, w) & span_bits(w, columns.0, columns.1);
@@ -127,12 +139,9 @@ impl SampleMask {
         columns: (u32, u32),
         mut keep: impl FnMut(usize) -> bool,
     ) -> usize {
-        let held = self.rows();
-        let (first, last) = (rows.0.max(held.start), rows.1.min(held.end.wrapping_sub(1)));
-        if held.is_empty() || first > last || columns.0 > columns.1 {
+        let Some(((first, last), (w0, w1))) = self.span(rows, columns) else {
             return 0;
-        }
-        let (w0, w1) = (columns.0 / 64, (columns.1 / 64).min(self.words - 1));
+        };
         let mut removed = 0;
         for row in first..=last {
             for w in w0..=w1 {

@@ -153,13 +153,9 @@ pub fn samples_inside(
     } else {
         lattice.rows_meeting(y_min - eps, y_max + eps)
     };
-    let rows = rows.and_then(|(first, last)| match within {
-        None => Some((first, last)),
-        Some(m) => {
-            let held = m.rows();
-            let (first, last) = (first.max(held.start), last.min(held.end.wrapping_sub(1)));
-            (!held.is_empty() && first <= last).then_some((first, last))
-        }
+    let rows = rows.and_then(|rows| match within {
+        None => Some(rows),
+        Some(m) => m.held_rows_in(rows),
     });
     let Some((first_row, last_row)) = rows else {
         return SampleMask::empty_rows(width, 0, 0);
