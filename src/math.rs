@@ -171,7 +171,11 @@ pub struct Ray {
 impl Ray {
     /// A ray along the unit vector of `dir` (which must be non-zero).
     pub fn new(origin: Vec3, dir: Vec3, t_min: f64, t_max: f64) -> Ray {
-        let dir = dir.normalize();
+        Ray::along_unit(origin, dir.normalize(), t_min, t_max)
+    }
+
+    /// A ray along `dir`, already a unit vector (as [`Ray::new`] makes it).
+    pub fn along_unit(origin: Vec3, dir: Vec3, t_min: f64, t_max: f64) -> Ray {
         Ray {
             origin,
             dir,

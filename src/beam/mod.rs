@@ -53,7 +53,7 @@ use crate::accel::octree::{
 };
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
-use crate::math::Ray;
+use crate::math::{Ray, Vec3};
 use crate::render::sampling::{SampleGrid, Tile};
 use crate::scene::Camera;
 use crate::stats::{RayCounters, TraceStats};
@@ -228,12 +228,13 @@ struct TileTrace<'g> {
     /// Area of one sample cell on the screen.
     cell_area: f64,
     points: Vec<Point>,
+    /// Each sample's unit ray direction (made once per tile: most samples
+    /// need it two or more times, to test objects and to leave cells).
+    directions: Vec<Vec3>,
     best: &'g mut [Option<Hit>],
     tested: Vec<Tested>,
     /// Visits so far.
     visit: u64,
-    /// Samples that hit something in the current visit.
-    hit_now: Vec<u32>,
     /// Room for the samples still to test in the current visit.
     pending: SampleMask,
     stack: Vec<Beam>,
@@ -266,15 +267,11 @@ impl TileTrace<'_> {
         }
     }
 
-    /// The primary ray of sample `s` (made anew each time: a sample is
-    /// tested about once, and a cache would cost more memory traffic).
+    /// The primary ray of sample `s`.
     #[inline]
     fn ray(&self, s: usize) -> Ray {
-        self.grid
-            .camera
-            .primary_ray(self.points[s].0, self.points[s].1)
+        self.grid.camera.primary_ray_along(self.directions[s])
     }
-
     /// Whether sample `s` is to be tested against the objects of `cell` in
     /// visit `visit`: not when another visit already tested it there (each
     /// such sample is counted once).
@@ -500,7 +497,6 @@ impl<'a> BeamTracer<'a> {
         }
         t.visit += 1;
         let (cell, visit) = (beam.cell, t.visit);
-        t.hit_now.clear();
         // Each object, nearest first, is tested only by the samples inside
         // its screen rectangle whose best hit is not nearer than its box.
         let view = t.view;
@@ -535,7 +531,10 @@ impl<'a> BeamTracer<'a> {
                     return false;
                 }
                 let p = t.points[s];
-                if !rect.contains(p) || !view.silhouette_holds(o as usize, p) {
+                if !rect.contains(p)
+                    || !view.silhouette_holds(o as usize, p)
+                    || t.best[s].is_some_and(|hit| hit.object == o)
+                {
                     return true;
                 }
                 t.stats.primary.intersection_tests += 1;
@@ -549,20 +548,13 @@ impl<'a> BeamTracer<'a> {
                             object: o,
                         }),
                     );
-                    t.hit_now.push(s as u32);
                 }
                 true
             });
         }
         t.pending = pending;
         let bounds = self.tree().node(cell).bounds;
-        for i in 0..t.hit_now.len() {
-            let s = t.hit_now[i] as usize;
-            let ray = t.ray(s);
-            if t.best[s].is_some_and(|hit| hit.t <= bounds.slab_unclipped(&ray).1) {
-                mask.remove(s);
-            }
-        }
+        mask.retain(|s| t.best[s].is_none_or(|hit| hit.t > bounds.slab_unclipped(&t.ray(s)).1));
         stop_timer(timer, &mut t.stats.beam.intersection_nanos);
         mask
     }
@@ -652,13 +644,18 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 &own_view
             }
         };
+        let points = grid.screen_points(tile);
         let mut t = TileTrace {
             grid,
             view,
             lattice: TileLattice::new(grid, tile),
             eps: 1e-9 * x0.abs().max(y0.abs()).max(1.0),
             cell_area: cell * cell,
-            points: grid.screen_points(tile),
+            directions: points
+                .iter()
+                .map(|&(x, y)| grid.camera.direction(x, y).normalize())
+                .collect(),
+            points,
             best: hits,
             tested: vec![
                 Tested {
@@ -668,7 +665,6 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 n
             ],
             visit: 0,
-            hit_now: Vec::new(),
             pending: SampleMask::empty_rows(tile.width(), 0, 0),
             stack: Vec::new(),
             stats,

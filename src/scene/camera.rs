@@ -105,7 +105,13 @@ impl Camera {
     /// The primary ray through screen point `(x, y)`: from the eye, unit
     /// direction, `t` in `(0, inf)`.
     pub fn primary_ray(&self, x: f64, y: f64) -> Ray {
-        Ray::new(self.eye, self.direction(x, y), 0.0, f64::INFINITY)
+        self.primary_ray_along(self.direction(x, y).normalize())
+    }
+
+    /// The primary ray along the unit vector `dir` (the normalised
+    /// [`Camera::direction`] of its screen point).
+    pub fn primary_ray_along(&self, dir: Vec3) -> Ray {
+        Ray::along_unit(self.eye, dir, 0.0, f64::INFINITY)
     }
 
     /// The screen point of a direction, or `None` when it does not point forward.
