@@ -8,7 +8,10 @@
 //! - its *silhouette*, where the object's shape allows a cheap exact one: the
 //!   screen points whose rays pass within the (grown) radius of a sphere, or
 //!   those whose rays pass inside every plane through the eye and an edge of
-//!   a convex polygon (the region its intersection test accepts);
+//!   a convex polygon (the region its intersection test accepts); a ray
+//!   well inside every such plane (by a margin that bounds the inside
+//!   test's rounding, see `Silhouette::convex`) is accepted by that test, so
+//!   the plane's `t` alone answers it, the same to the bit;
 //! - the *distance* from the eye to the box, less the octree's margin: no
 //!   hit on the object comes earlier, so a sample whose best hit is already
 //!   nearer skips it;
@@ -77,7 +80,10 @@ impl CameraView {
             .zip(&silhouettes)
             .map(|(b, silhouette)| {
                 let rectangle = screen_rectangle(camera, b);
-                let Silhouette::Convex { first, len, eps } = *silhouette else {
+                let Silhouette::Convex {
+                    first, len, eps, ..
+                } = *silhouette
+                else {
                     return rectangle;
                 };
                 let grown = edges[first as usize..(first + len as u32) as usize]
@@ -111,20 +117,41 @@ impl CameraView {
     }
 
     /// Whether a ray through screen point `p` can meet object `o`, by its
-    /// silhouette (the rectangle is tested apart).
+    /// silhouette (the rectangle is tested apart), and whether it surely
+    /// passes inside a polygon's outline.
     #[inline]
-    pub fn silhouette_holds(&self, o: usize, p: Point) -> bool {
+    pub fn coverage(&self, o: usize, p: Point) -> Coverage {
         match self.silhouettes[o] {
-            Silhouette::Unknown => true,
+            Silhouette::Unknown => Coverage::Unsure,
             Silhouette::Sphere { centre, threshold } => {
                 let d = self.camera.direction(p.0, p.1);
                 let along = centre.dot(d);
-                along * along >= threshold * d.dot(d)
+                if along * along >= threshold * d.dot(d) {
+                    Coverage::Unsure
+                } else {
+                    Coverage::Outside
+                }
             }
-            Silhouette::Convex { first, len, eps } => self.edges
-                [first as usize..first as usize + len as usize]
-                .iter()
-                .all(|e| e.value(p) >= -eps),
+            Silhouette::Convex {
+                first,
+                len,
+                eps,
+                inner,
+            } => {
+                let mut well_inside = true;
+                for e in &self.edges[first as usize..first as usize + len as usize] {
+                    let value = e.value(p);
+                    if value < -eps {
+                        return Coverage::Outside;
+                    }
+                    well_inside &= value >= inner;
+                }
+                if well_inside {
+                    Coverage::Inside
+                } else {
+                    Coverage::Unsure
+                }
+            }
         }
     }
 
@@ -137,7 +164,19 @@ impl CameraView {
     }
 }
 
-/// An object's silhouette on the screen, for [`CameraView::silhouette_holds`].
+/// Where a ray passes with respect to an object's silhouette.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Coverage {
+    /// Outside: the ray cannot meet the object.
+    Outside,
+    /// Perhaps inside: the intersection test decides.
+    Unsure,
+    /// Well inside a polygon's outline: its intersection test would accept
+    /// wherever the ray meets its plane ([`Primitive::intersect_inside_outline`]).
+    Inside,
+}
+
+/// An object's silhouette on the screen, for [`CameraView::coverage`].
 #[derive(Clone, Copy)]
 enum Silhouette {
     /// None known: only the rectangle is tested.
@@ -145,8 +184,14 @@ enum Silhouette {
     /// The rays `d` from the eye with `(centre . d)^2 >= threshold |d|^2`,
     /// `centre` taken from the eye: those within the grown radius.
     Sphere { centre: Vec3, threshold: f64 },
-    /// Screen points within `eps` of half-planes `first .. first + len`.
-    Convex { first: u32, len: u8, eps: f64 },
+    /// Screen points within `eps` of half-planes `first .. first + len`;
+    /// those at least `inner` inside them all are well inside the outline.
+    Convex {
+        first: u32,
+        len: u8,
+        eps: f64,
+        inner: f64,
+    },
 }
 
 /// Room for the half-planes of a convex silhouette.
@@ -176,9 +221,14 @@ impl Silhouette {
                     threshold: distance2 - radius * radius - 1e-9 * distance2,
                 }
             }
-            Primitive::Polygon(p) => {
-                Silhouette::convex(camera, &p.accepted_outline(), near, size, edges)
-            }
+            Primitive::Polygon(p) => Silhouette::convex(
+                camera,
+                &p.accepted_outline(),
+                p.plane_distance(camera.eye),
+                near,
+                size,
+                edges,
+            ),
             Primitive::Cone(_) => Silhouette::Unknown,
         }
     }
@@ -191,9 +241,20 @@ impl Silhouette {
     /// region inside the outline passes them all); edges that subtend too
     /// small an angle for their plane to be accurate are left out, which
     /// only grows the region.
+    ///
+    /// A ray at least `inner` inside every plane (when none was left out)
+    /// makes an angle of at least `mu = inner / longest` with each, so it
+    /// meets the outline's plane at least `mu t >= mu near` from every edge,
+    /// and at least `mu near / sqrt 3` after the inside test's projection.
+    /// The rounding of that test's point (of `t`, relatively `~3 eps (C +
+    /// t) / h` with `h` the eye's distance from the plane and `C` the
+    /// coordinates' magnitude, and of `origin + dir t`, `~eps (C + t)`) and
+    /// of its crossings (`~eps C`) lies some 10^6 times below that with
+    /// `mu = 10^-9 (C + far) / min(h, near)`, so the test accepts.
     fn convex(
         camera: &Camera,
         outline: &[Vec3],
+        plane_distance: f64,
         near: f64,
         size: f64,
         edges: &mut Vec<HalfPlane>,
@@ -241,10 +302,22 @@ impl Silhouette {
         // screen corner's, within a relative 10^-9.
         let corner = camera.lattice_point(0.0, 0.0, 1);
         let longest = camera.direction(corner.0, corner.1).length();
+        let magnitude = |v: Vec3| v.x.abs().max(v.y.abs()).max(v.z.abs());
+        let coordinates = outline
+            .iter()
+            .fold(magnitude(camera.eye), |m, &v| m.max(magnitude(v)));
+        let far = from_eye.iter().fold(0.0f64, |m, v| m.max(v.length()));
+        let mu = 1e-9 * (coordinates + far) / plane_distance.min(near);
+        let inner = if planes.len() == n && plane_distance > 0.0 && mu < 1e-2 {
+            mu * longest
+        } else {
+            f64::INFINITY
+        };
         Silhouette::Convex {
             first,
             len: planes.len() as u8,
             eps: 1e-9 * longest,
+            inner,
         }
     }
 }
@@ -379,11 +452,93 @@ mod tests {
         objects
     }
 
+    /// At the very edge of where a polygon's coverage is `Inside` (found by
+    /// bisection towards points that are not), the plane's `t` is still the
+    /// intersection test's answer: for triangles and quads seen from near
+    /// and far, at grazing angles and far from the origin.
+    #[test]
+    fn surely_inside_holds_up_to_its_edge() {
+        let mut edges_found = 0;
+        for seed in 0..400u64 {
+            let mut rng = SplitMix64(seed);
+            let offset = Vec3::splat([0.0, 1e3, 1e6][seed as usize % 3]);
+            let (a, b) = (rng.direction(), rng.direction());
+            let c = offset + rng.in_cube(0.5);
+            let size = rng.range(0.01, 2.0);
+            let n = a.cross(b).normalize();
+            let vertices = if seed % 2 == 0 {
+                vec![c, c + a * size, c + b * size]
+            } else {
+                let u = a.cross(n).normalize() * size;
+                let v = n.cross(u);
+                vec![c - u - v, c + u - v, c + u + v, c - u + v]
+            };
+            let Ok(polygon) = Polygon::new(vertices, None) else {
+                continue;
+            };
+            let objects = vec![Primitive::Polygon(polygon)];
+            let tree = Octree::build(&objects, OctreeOptions::default());
+            let cells = BeamCells::new(&tree, 16);
+            // Eyes near and far; every fourth one almost in the plane.
+            let mut from = c + rng.direction() * rng.range(0.05, 50.0) * size;
+            if seed % 4 == 1 {
+                from = from - n * (n.dot(from - c) * (1.0 - 1e-4));
+            }
+            let view = View {
+                from,
+                at: c,
+                up: rng.direction(),
+                angle_degrees: rng.range(10.0, 150.0),
+                hither: 0.0,
+                width: 32,
+                height: 32,
+            };
+            let Ok(camera) = Camera::from_view(&view) else {
+                continue;
+            };
+            let culling = CameraView::new(&camera, &objects, &tree, &cells);
+            let centre = camera.lattice_point(16.0, 16.0, 1);
+            let reach = camera.lattice_point(0.0, 0.0, 1);
+            for _ in 0..20 {
+                let angle = rng.range(0.0, std::f64::consts::TAU);
+                let far = (
+                    centre.0 + (reach.0 - centre.0).abs() * 2.0 * angle.cos(),
+                    centre.1 + (reach.1 - centre.1).abs() * 2.0 * angle.sin(),
+                );
+                let (mut inside, mut outside) = (centre, far);
+                if culling.coverage(0, inside) != Coverage::Inside
+                    || culling.coverage(0, outside) == Coverage::Inside
+                {
+                    continue;
+                }
+                for _ in 0..80 {
+                    let mid = ((inside.0 + outside.0) / 2.0, (inside.1 + outside.1) / 2.0);
+                    if culling.coverage(0, mid) == Coverage::Inside {
+                        inside = mid;
+                    } else {
+                        outside = mid;
+                    }
+                }
+                edges_found += 1;
+                let ray = camera.primary_ray(inside.0, inside.1);
+                let t = objects[0].intersect(&ray).map(f64::to_bits);
+                assert!(t.is_some(), "seed {seed}: no hit at {inside:?}");
+                assert_eq!(
+                    objects[0].intersect_inside_outline(&ray).map(f64::to_bits),
+                    t,
+                    "seed {seed}"
+                );
+            }
+        }
+        assert!(edges_found > 1000, "{edges_found} edges found");
+    }
+
     /// Every sample whose primary ray hits an object is inside its rectangle
-    /// and silhouette, at or past its distance.
+    /// and silhouette, at or past its distance; one surely inside a polygon's
+    /// outline gets the intersection test's own answer from its plane alone.
     #[test]
     fn culling_never_rejects_a_hit() {
-        let mut hits = 0;
+        let (mut hits, mut inside) = (0, 0);
         for seed in 0..12u64 {
             let mut rng = SplitMix64(seed);
             let objects = objects(&mut rng);
@@ -413,19 +568,31 @@ mod tests {
                     let p = camera.lattice_point(a as f64 + 0.5, b as f64 + 0.5, 1);
                     let ray = camera.primary_ray(p.0, p.1);
                     for (o, object) in objects.iter().enumerate() {
+                        if culling.coverage(o, p) == Coverage::Inside {
+                            inside += 1;
+                            let fast = object.intersect_inside_outline(&ray);
+                            assert_eq!(
+                                fast.map(f64::to_bits),
+                                object.intersect(&ray).map(f64::to_bits),
+                                "seed {seed} object {o}"
+                            );
+                        }
                         if let Some(t) = object.intersect(&ray) {
                             hits += 1;
                             assert!(culling.rectangles[o].contains(p), "seed {seed} object {o}");
-                            assert!(culling.silhouette_holds(o, p), "seed {seed} object {o}");
+                            let coverage = culling.coverage(o, p);
+                            assert_ne!(coverage, Coverage::Outside, "seed {seed} object {o}");
                             assert!(culling.near[o] <= t, "seed {seed} object {o}");
                         }
                     }
                 }
             }
             // The silhouettes do cull: some object is rejected somewhere.
-            let rejected = (0..objects.len()).any(|o| !culling.silhouette_holds(o, (0.0, 0.0)));
+            let rejected =
+                (0..objects.len()).any(|o| culling.coverage(o, (0.0, 0.0)) == Coverage::Outside);
             assert!(rejected || objects.is_empty(), "seed {seed}");
         }
         assert!(hits > 5000, "{hits} hits");
+        assert!(inside > 2000, "{inside} samples surely inside");
     }
 }

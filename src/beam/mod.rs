@@ -17,9 +17,8 @@
 //!
 //! - *occupied*: the cell's objects are taken nearest first, and each is
 //!   tested by the beam's samples inside its screen rectangle and silhouette
-//!   whose best hit is not already nearer than its box ([`culling`]); a
-//!   sample is finished once its best hit lies at or before its own exit
-//!   from the cell; if fewer than `threshold` samples remain they are traced
+//!   whose best hit is not already nearer than its box nor on that object
+//!   ([`culling`]); a sample is finished once its best hit lies in the cell; if fewer than `threshold` samples remain they are traced
 //!   one by one through the octree, otherwise the beam goes on carrying just
 //!   them;
 //! - *then, or if empty*: the beam is clipped by the footprint of every face
@@ -60,7 +59,7 @@ use crate::stats::{RayCounters, TraceStats};
 use crate::visibility::{PrimaryVisibility, SampleTrace};
 use cells::BeamCells;
 use convex::{ConvexPolygon, Point};
-use culling::CameraView;
+use culling::{CameraView, Coverage};
 use footprint::{can_exit_through, exit_sign, Footprint};
 use mask::SampleMask;
 use scan::{samples_inside, TileLattice};
@@ -204,16 +203,20 @@ pub struct BeamTracer<'a> {
     view: OnceLock<CameraView>,
 }
 
-/// The last cell whose objects a sample was tested against, and in which
-/// visit (a beam's stay in a cell); [`SKIPPED`] marks a later visit that
-/// left it out for that reason.
-#[derive(Clone, Copy)]
-struct Tested {
-    cell: NodeId,
-    visit: u64,
+/// The per-sample arrays and stacks of a tile's traversal, kept per thread
+/// from tile to tile (fresh ones cost page faults at every tile).
+#[derive(Default)]
+struct TileScratch {
+    points: Vec<Point>,
+    directions: Vec<Vec3>,
+    tested: Vec<NodeId>,
+    pending: SampleMask,
+    stack: Vec<Beam>,
 }
 
-const SKIPPED: u64 = 1 << 63;
+thread_local! {
+    static SCRATCH: std::cell::RefCell<TileScratch> = Default::default();
+}
 
 /// Everything one tile's traversal works with: the grid and tile, the
 /// membership tolerance, the objects as the camera sees them, each sample's
@@ -232,9 +235,8 @@ struct TileTrace<'g> {
     /// need it two or more times, to test objects and to leave cells).
     directions: Vec<Vec3>,
     best: &'g mut [Option<Hit>],
-    tested: Vec<Tested>,
-    /// Visits so far.
-    visit: u64,
+    /// The last cell whose objects each sample was tested against.
+    tested: Vec<NodeId>,
     /// Room for the samples still to test in the current visit.
     pending: SampleMask,
     stack: Vec<Beam>,
@@ -272,26 +274,6 @@ impl TileTrace<'_> {
     fn ray(&self, s: usize) -> Ray {
         self.grid.camera.primary_ray_along(self.directions[s])
     }
-    /// Whether sample `s` is to be tested against the objects of `cell` in
-    /// visit `visit`: not when another visit already tested it there (each
-    /// such sample is counted once).
-    #[inline]
-    fn first_test_here(&mut self, s: usize, cell: NodeId, visit: u64) -> bool {
-        let entry = &mut self.tested[s];
-        if entry.cell != cell {
-            *entry = Tested { cell, visit };
-            return true;
-        }
-        if entry.visit == visit {
-            return true;
-        }
-        if entry.visit != visit | SKIPPED {
-            entry.visit = visit | SKIPPED;
-            self.stats.beam.samples_tested_again += 1;
-        }
-        false
-    }
-
     /// `polygon` cut to the bounding rectangle of the samples of `mask`.
     fn shrink(&self, polygon: ConvexPolygon, mask: &SampleMask) -> ConvexPolygon {
         let Some((columns, rows)) = mask.bounds() else {
@@ -495,17 +477,24 @@ impl<'a> BeamTracer<'a> {
         if t.traces.is_some() {
             mask.for_each(|s| t.trace(s, 1, beam.id));
         }
-        t.visit += 1;
-        let (cell, visit) = (beam.cell, t.visit);
+        let cell = beam.cell;
         // Each object, nearest first, is tested only by the samples inside
         // its screen rectangle whose best hit is not nearer than its box.
         let view = t.view;
-        // The samples still to test in this visit: a sample leaves once its
-        // best hit is nearer than the next object's box (then than all the
-        // rest, nearer first), or once another visit tested it here.
+        // The samples still to test in this visit: not those another visit
+        // already tested here; a sample leaves once its best hit is nearer
+        // than the next object's box (then than all the rest, nearer first).
         let mut pending = std::mem::take(&mut t.pending);
         pending.clone_from(&mask);
         let mut pending_count = pending.count();
+        pending_count -= pending.retain(|s| {
+            if t.tested[s] == cell {
+                t.stats.beam.samples_tested_again += 1;
+                return false;
+            }
+            t.tested[s] = cell;
+            true
+        });
         let (lo, hi) = beam.polygon.bounds();
         for &o in self.cells.objects_in(&view.by_distance, cell) {
             if pending_count == 0 {
@@ -527,20 +516,26 @@ impl<'a> BeamTracer<'a> {
             };
             let object = &self.objects[o as usize];
             pending_count -= pending.retain_in(rows, columns, |s| {
-                if t.best[s].is_some_and(|hit| hit.t < near) || !t.first_test_here(s, cell, visit) {
+                if t.best[s].is_some_and(|hit| hit.t < near) {
                     return false;
                 }
                 let p = t.points[s];
-                if !rect.contains(p)
-                    || !view.silhouette_holds(o as usize, p)
-                    || t.best[s].is_some_and(|hit| hit.object == o)
-                {
+                if !rect.contains(p) || t.best[s].is_some_and(|hit| hit.object == o) {
+                    return true;
+                }
+                let coverage = view.coverage(o as usize, p);
+                if coverage == Coverage::Outside {
                     return true;
                 }
                 t.stats.primary.intersection_tests += 1;
                 t.trace(s, 1, beam.id);
                 let ray = t.ray(s);
-                if let Some(hit_t) = object.intersect(&ray) {
+                let hit_t = if coverage == Coverage::Inside {
+                    object.intersect_inside_outline(&ray)
+                } else {
+                    object.intersect(&ray)
+                };
+                if let Some(hit_t) = hit_t {
                     t.best[s] = Hit::earliest(
                         t.best[s],
                         Some(Hit {
@@ -553,8 +548,14 @@ impl<'a> BeamTracer<'a> {
             });
         }
         t.pending = pending;
+        // Finished: the best hit lies in the cell, so before the ray leaves it
+        // (its point rounded within far less than the octree's margin, and
+        // every object within the margin of the cell is one of its own).
         let bounds = self.tree().node(cell).bounds;
-        mask.retain(|s| t.best[s].is_none_or(|hit| hit.t > bounds.slab_unclipped(&t.ray(s)).1));
+        let eye = t.grid.camera.eye;
+        mask.retain(|s| {
+            t.best[s].is_none_or(|hit| !bounds.contains(eye + t.directions[s] * hit.t))
+        });
         stop_timer(timer, &mut t.stats.beam.intersection_nanos);
         mask
     }
@@ -644,29 +645,29 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 &own_view
             }
         };
-        let points = grid.screen_points(tile);
+        let mut scratch = SCRATCH.take();
+        grid.screen_points_into(tile, &mut scratch.points);
+        scratch.directions.clear();
+        scratch.directions.extend(
+            scratch
+                .points
+                .iter()
+                .map(|&(x, y)| grid.camera.direction(x, y).normalize()),
+        );
+        scratch.tested.clear();
+        scratch.tested.resize(n, NO_NODE);
         let mut t = TileTrace {
             grid,
             view,
             lattice: TileLattice::new(grid, tile),
             eps: 1e-9 * x0.abs().max(y0.abs()).max(1.0),
             cell_area: cell * cell,
-            directions: points
-                .iter()
-                .map(|&(x, y)| grid.camera.direction(x, y).normalize())
-                .collect(),
-            points,
+            points: scratch.points,
+            directions: scratch.directions,
             best: hits,
-            tested: vec![
-                Tested {
-                    cell: NO_NODE,
-                    visit: 0
-                };
-                n
-            ],
-            visit: 0,
-            pending: SampleMask::empty_rows(tile.width(), 0, 0),
-            stack: Vec::new(),
+            tested: scratch.tested,
+            pending: scratch.pending,
+            stack: scratch.stack,
             stats,
             traces,
             next_id: tile.a0.wrapping_mul(7919) ^ tile.b0.wrapping_mul(104_729),
@@ -708,5 +709,12 @@ impl PrimaryVisibility for BeamTracer<'_> {
             }
         }
         stop_timer(timer, &mut t.stats.beam.total_nanos);
+        SCRATCH.set(TileScratch {
+            points: t.points,
+            directions: t.directions,
+            tested: t.tested,
+            pending: t.pending,
+            stack: t.stack,
+        });
     }
 }

@@ -37,6 +37,18 @@ impl Primitive {
         }
     }
 
+    /// [`Primitive::intersect`] for a ray known to pass well inside the
+    /// outline of a polygon (as [`Polygon::accepted_outline`] gives it, so
+    /// that its inside test would accept): the plane's `t` alone, the same
+    /// to the bit. Other shapes take the whole test.
+    #[inline]
+    pub fn intersect_inside_outline(&self, ray: &Ray) -> Option<f64> {
+        match self {
+            Primitive::Polygon(p) => p.plane_hit(ray),
+            _ => self.intersect(ray),
+        }
+    }
+
     pub fn bounds(&self) -> Aabb {
         match self {
             Primitive::Sphere(s) => s.bounds(),

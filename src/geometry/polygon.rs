@@ -95,17 +95,27 @@ impl Polygon {
 
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<f64> {
+        let t = self.plane_hit(ray)?;
+        let p = ray.at(t);
+        self.contains_projected(p[self.u_axis], p[self.v_axis])
+            .then_some(t)
+    }
+
+    /// The `t` in `(ray.t_min, ray.t_max)` where the ray meets the polygon's
+    /// plane: [`Polygon::intersect`] without its inside test.
+    #[inline]
+    pub fn plane_hit(&self, ray: &Ray) -> Option<f64> {
         let denom = self.normal.dot(ray.dir);
         if denom == 0.0 {
             return None;
         }
         let t = (self.plane_offset - self.normal.dot(ray.origin)) / denom;
-        if !(t > ray.t_min && t < ray.t_max) {
-            return None;
-        }
-        let p = ray.at(t);
-        self.contains_projected(p[self.u_axis], p[self.v_axis])
-            .then_some(t)
+        (t > ray.t_min && t < ray.t_max).then_some(t)
+    }
+
+    /// The distance of `point` from the polygon's plane.
+    pub fn plane_distance(&self, point: Vec3) -> f64 {
+        (self.normal.dot(point) - self.plane_offset).abs()
     }
 
     /// Even–odd crossing test of the projected point against the projected polygon.

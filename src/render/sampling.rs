@@ -102,22 +102,23 @@ impl SampleGrid {
             .lattice_point(a as f64 + da, b as f64 + db, self.k)
     }
 
-    /// The screen points of a tile's samples, in its sample order (for the
-    /// regular pattern a column's `x` and a row's `y` are computed once:
-    /// the same values, since each depends on one coordinate only).
-    pub fn screen_points(&self, tile: &Tile) -> Vec<(f64, f64)> {
+    /// The screen points of a tile's samples, in its sample order, into
+    /// `points` (cleared first; for the regular pattern a column's `x` and a
+    /// row's `y` are computed once: the same values, since each depends on
+    /// one coordinate only).
+    pub fn screen_points_into(&self, tile: &Tile, points: &mut Vec<(f64, f64)>) {
+        points.clear();
         if self.jitter_seed.is_some() {
-            return tile.cells().map(|(a, b)| self.screen_point(a, b)).collect();
+            points.extend(tile.cells().map(|(a, b)| self.screen_point(a, b)));
+            return;
         }
         let xs: Vec<f64> = (tile.a0..tile.a1)
             .map(|a| self.screen_point(a, tile.b0).0)
             .collect();
-        (tile.b0..tile.b1)
-            .flat_map(|b| {
-                let y = self.screen_point(tile.a0, b).1;
-                xs.iter().map(move |&x| (x, y))
-            })
-            .collect()
+        for b in tile.b0..tile.b1 {
+            let y = self.screen_point(tile.a0, b).1;
+            points.extend(xs.iter().map(|&x| (x, y)));
+        }
     }
 
     /// The primary ray of the sample in cell `(a, b)`.
@@ -169,7 +170,9 @@ mod tests {
             };
             let expected: Vec<(f64, f64)> =
                 tile.cells().map(|(a, b)| grid.screen_point(a, b)).collect();
-            assert_eq!(grid.screen_points(&tile), expected);
+            let mut points = vec![(1.0, 2.0)];
+            grid.screen_points_into(&tile, &mut points);
+            assert_eq!(points, expected);
         }
     }
 
