@@ -495,6 +495,17 @@ impl<'a> BeamTracer<'a> {
             t.tested[s] = cell;
             true
         });
+        // A sample is finished once its best hit lies in the cell, so before
+        // the ray leaves it (the point rounded within far less than the
+        // octree's margin, and every object within the margin of the cell is
+        // one of its own). Such a hit is on an object of the cell, so this is
+        // seen when that object is tested or skipped as the best one.
+        let (bounds, eye) = (self.tree().node(cell).bounds, t.grid.camera.eye);
+        let finish_if_inside = |mask: &mut SampleMask, s: usize, best: &Option<Hit>, dir: Vec3| {
+            if best.is_some_and(|hit| bounds.contains(eye + dir * hit.t)) {
+                mask.remove(s);
+            }
+        };
         let (lo, hi) = beam.polygon.bounds();
         for &o in self.cells.objects_in(&view.by_distance, cell) {
             if pending_count == 0 {
@@ -520,7 +531,11 @@ impl<'a> BeamTracer<'a> {
                     return false;
                 }
                 let p = t.points[s];
-                if !rect.contains(p) || t.best[s].is_some_and(|hit| hit.object == o) {
+                if !rect.contains(p) {
+                    return true;
+                }
+                if t.best[s].is_some_and(|hit| hit.object == o) {
+                    finish_if_inside(&mut mask, s, &t.best[s], t.directions[s]);
                     return true;
                 }
                 let coverage = view.coverage(o as usize, p);
@@ -543,19 +558,12 @@ impl<'a> BeamTracer<'a> {
                             object: o,
                         }),
                     );
+                    finish_if_inside(&mut mask, s, &t.best[s], t.directions[s]);
                 }
                 true
             });
         }
         t.pending = pending;
-        // Finished: the best hit lies in the cell, so before the ray leaves it
-        // (its point rounded within far less than the octree's margin, and
-        // every object within the margin of the cell is one of its own).
-        let bounds = self.tree().node(cell).bounds;
-        let eye = t.grid.camera.eye;
-        mask.retain(|s| {
-            t.best[s].is_none_or(|hit| !bounds.contains(eye + t.directions[s] * hit.t))
-        });
         stop_timer(timer, &mut t.stats.beam.intersection_nanos);
         mask
     }
