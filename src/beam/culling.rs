@@ -12,6 +12,10 @@
 //!   well inside every such plane (by a margin that bounds the inside
 //!   test's rounding, see `Silhouette::convex`) is accepted by that test, so
 //!   the plane's `t` alone answers it, the same to the bit;
+//! - for the regular pattern, whose rows share one `y`, the same per *row*:
+//!   the `x` span of the silhouette (a quadratic's roots for a sphere, the
+//!   half-planes' cuts for a polygon) and the span surely inside a
+//!   polygon's outline, so that rows, not samples, are tested;
 //! - the *distance* from the eye to the box, less the octree's margin: no
 //!   hit on the object comes earlier, so a sample whose best hit is already
 //!   nearer skips it;
@@ -123,7 +127,9 @@ impl CameraView {
     pub fn coverage(&self, o: usize, p: Point) -> Coverage {
         match self.silhouettes[o] {
             Silhouette::Unknown => Coverage::Unsure,
-            Silhouette::Sphere { centre, threshold } => {
+            Silhouette::Sphere {
+                centre, threshold, ..
+            } => {
                 let d = self.camera.direction(p.0, p.1);
                 let along = centre.dot(d);
                 if along * along >= threshold * d.dot(d) {
@@ -155,6 +161,44 @@ impl CameraView {
         }
     }
 
+    /// The `x` ranges of screen row `y` (of the regular pattern) where a
+    /// ray can meet object `o`, within its rectangle, and where it surely
+    /// passes inside a polygon's outline (as [`CameraView::coverage`] has
+    /// them; empty for other shapes): `(maybe, inside)`, empty when
+    /// `lo > hi`. Conservative as `coverage` is: a sample outside `maybe`
+    /// is `Outside`, one inside `inside` is `Inside`.
+    pub fn row_spans(&self, o: usize, y: f64) -> (Span, Span) {
+        let rect = &self.rectangles[o];
+        if y < rect.min.1 || y > rect.max.1 {
+            return (EMPTY_SPAN, EMPTY_SPAN);
+        }
+        let within_rect = (rect.min.0, rect.max.0);
+        match self.silhouettes[o] {
+            Silhouette::Unknown => (within_rect, EMPTY_SPAN),
+            Silhouette::Sphere { centre, span, .. } => {
+                let camera = &self.camera;
+                (
+                    cut(within_rect, sphere_row(camera, centre, span, y)),
+                    EMPTY_SPAN,
+                )
+            }
+            Silhouette::Convex {
+                first,
+                len,
+                eps,
+                inner,
+            } => {
+                let (mut maybe, mut inside) = (within_rect, within_rect);
+                for e in &self.edges[first as usize..first as usize + len as usize] {
+                    let at_y = e.c + e.ny * y;
+                    maybe = cut(maybe, half_line(at_y + eps, e.nx));
+                    inside = cut(inside, half_line(at_y - inner, e.nx));
+                }
+                (maybe, inside)
+            }
+        }
+    }
+
     /// Whether this view was made for `camera` (the same to the bit).
     pub fn is_for(&self, camera: &Camera) -> bool {
         let bits = |c: &Camera| {
@@ -182,8 +226,14 @@ enum Silhouette {
     /// None known: only the rectangle is tested.
     Unknown,
     /// The rays `d` from the eye with `(centre . d)^2 >= threshold |d|^2`,
-    /// `centre` taken from the eye: those within the grown radius.
-    Sphere { centre: Vec3, threshold: f64 },
+    /// `centre` taken from the eye: those within the grown radius; `span`,
+    /// the same for a radius grown further, for [`CameraView::row_spans`]
+    /// (NaN: too small to cut rows by).
+    Sphere {
+        centre: Vec3,
+        threshold: f64,
+        span: f64,
+    },
     /// Screen points within `eps` of half-planes `first .. first + len`;
     /// those at least `inner` inside them all are well inside the outline.
     Convex {
@@ -216,9 +266,16 @@ impl Silhouette {
                 if distance2 <= radius * radius * (1.0 + 1e-6) {
                     return Silhouette::Unknown;
                 }
+                let distance = distance2.sqrt();
+                let span_radius = radius + 1e-7 * distance;
                 Silhouette::Sphere {
                     centre,
                     threshold: distance2 - radius * radius - 1e-9 * distance2,
+                    span: if radius >= 1e-4 * distance {
+                        distance2 - span_radius * span_radius - 1e-9 * distance2
+                    } else {
+                        f64::NAN
+                    },
                 }
             }
             Primitive::Polygon(p) => Silhouette::convex(
@@ -320,6 +377,63 @@ impl Silhouette {
             inner,
         }
     }
+}
+
+/// A screen `x` interval `(lo, hi)`, empty when `lo > hi`.
+pub type Span = (f64, f64);
+
+const EMPTY_SPAN: Span = (f64::INFINITY, f64::NEG_INFINITY);
+
+/// The intersection of two spans.
+fn cut(a: Span, b: Span) -> Span {
+    (a.0.max(b.0), a.1.min(b.1))
+}
+
+/// The `x` with `at_x0 + slope x >= 0`.
+fn half_line(at_x0: f64, slope: f64) -> Span {
+    let bound = -at_x0 / slope;
+    if slope > 0.0 {
+        (bound, f64::INFINITY)
+    } else if slope < 0.0 {
+        (f64::NEG_INFINITY, bound)
+    } else if at_x0 >= 0.0 {
+        (f64::NEG_INFINITY, f64::INFINITY)
+    } else {
+        EMPTY_SPAN
+    }
+}
+
+/// The `x` of row `y` whose rays `d = forward + right x + up y` have
+/// `(centre . d)^2 >= threshold |d|^2`: with `alpha + beta x = centre . d`,
+/// the quadratic `a x^2 + 2 b x + c >= 0` below. `threshold` is that of a
+/// sphere grown by a further 10^-7 of its distance (at least 10^-4 of it):
+/// every ray the silhouette holds then has the quadratic at least
+/// `~2 10^-7 r |centre| |d|^2` above zero, far above its coefficients'
+/// rounding (`~40 eps |centre|^2 |d|^2`); the discriminant is raised above
+/// its own rounding and the roots widened above theirs. Unbounded (the
+/// cone opens sideways, `a` not well below zero): the whole row.
+fn sphere_row(camera: &Camera, centre: Vec3, threshold: f64, y: f64) -> Span {
+    const WHOLE_ROW: Span = (f64::NEG_INFINITY, f64::INFINITY);
+    if threshold.is_nan() {
+        return WHOLE_ROW;
+    }
+    let row = camera.forward + camera.up * y;
+    let (alpha, beta) = (centre.dot(row), centre.dot(camera.right));
+    let right2 = camera.right.length_squared();
+    let a = beta * beta - threshold * right2;
+    if a >= -1e-6 * (beta * beta + threshold.abs() * right2) {
+        return WHOLE_ROW;
+    }
+    let b = alpha * beta - threshold * row.dot(camera.right);
+    let c = alpha * alpha - threshold * row.length_squared();
+    let scale = b * b + (a * c).abs();
+    let disc = b * b - a * c + 1e-12 * scale;
+    if disc < 0.0 {
+        return EMPTY_SPAN;
+    }
+    let root = disc.sqrt();
+    let grow = 1e-12 * (b.abs() + root) / -a;
+    ((-b + root) / a - grow, (-b - root) / a + grow)
 }
 
 /// Euclidean distance from `p` to the box (0 inside).
@@ -533,6 +647,76 @@ mod tests {
         assert!(edges_found > 1000, "{edges_found} edges found");
     }
 
+    /// Along screen rows, the last points whose rays still hit a sphere or
+    /// a polygon (found by bisection between hits and misses) lie in the
+    /// row's span: near and far eyes, large coordinates, wide angles.
+    #[test]
+    fn row_spans_hold_every_hit_to_its_edge() {
+        let mut edges_found = 0;
+        for seed in 0..1000u64 {
+            let mut rng = SplitMix64(seed);
+            let offset = Vec3::splat([0.0, 1e3, 1e5][seed as usize % 3]);
+            let c = offset + rng.in_cube(0.5);
+            let size = rng.range(0.01, 2.0);
+            let object = if seed % 2 == 0 {
+                Primitive::Sphere(Sphere::new(c, size))
+            } else {
+                let (a, b) = (rng.direction(), rng.direction());
+                match Polygon::new(vec![c, c + a * size, c + b * size], None) {
+                    Ok(p) => Primitive::Polygon(p),
+                    Err(_) => continue,
+                }
+            };
+            let objects = vec![object];
+            let tree = Octree::build(&objects, OctreeOptions::default());
+            let cells = BeamCells::new(&tree, 16);
+            let view = View {
+                from: c + rng.direction() * size * rng.range(1.2, 30.0),
+                at: c + rng.in_cube(size * 0.3),
+                up: rng.direction(),
+                angle_degrees: rng.range(10.0, 150.0),
+                hither: 0.0,
+                width: 32,
+                height: 32,
+            };
+            let Ok(camera) = Camera::from_view(&view) else {
+                continue;
+            };
+            let culling = CameraView::new(&camera, &objects, &tree, &cells);
+            let hits = |x: f64, y: f64| objects[0].intersect(&camera.primary_ray(x, y)).is_some();
+            let (left, top) = camera.lattice_point(0.0, 0.0, 1);
+            let (right, bottom) = camera.lattice_point(32.0, 32.0, 1);
+            for row in 0..16 {
+                let y = top + (bottom - top) * (row as f64 + rng.range(0.0, 1.0)) / 16.0;
+                let xs: Vec<f64> = (0..=200)
+                    .map(|i| left + (right - left) * i as f64 / 200.0)
+                    .collect();
+                let (maybe, _) = culling.row_spans(0, y);
+                for pair in xs.windows(2) {
+                    let (mut hit, mut miss) = match (hits(pair[0], y), hits(pair[1], y)) {
+                        (true, false) => (pair[0], pair[1]),
+                        (false, true) => (pair[1], pair[0]),
+                        _ => continue,
+                    };
+                    for _ in 0..80 {
+                        let mid = (hit + miss) / 2.0;
+                        if hits(mid, y) {
+                            hit = mid;
+                        } else {
+                            miss = mid;
+                        }
+                    }
+                    edges_found += 1;
+                    assert!(
+                        maybe.0 <= hit && hit <= maybe.1,
+                        "seed {seed} row {row}: {hit} outside {maybe:?}"
+                    );
+                }
+            }
+        }
+        assert!(edges_found > 2000, "{edges_found} edges found");
+    }
+
     /// Every sample whose primary ray hits an object is inside its rectangle
     /// and silhouette, at or past its distance; one surely inside a polygon's
     /// outline gets the intersection test's own answer from its plane alone.
@@ -577,8 +761,17 @@ mod tests {
                                 "seed {seed} object {o}"
                             );
                         }
+                        let (maybe, inside_row) = culling.row_spans(o, p.1);
+                        if inside_row.0 <= p.0 && p.0 <= inside_row.1 {
+                            assert_eq!(
+                                object.intersect_inside_outline(&ray).map(f64::to_bits),
+                                object.intersect(&ray).map(f64::to_bits),
+                                "seed {seed} object {o}"
+                            );
+                        }
                         if let Some(t) = object.intersect(&ray) {
                             hits += 1;
+                            assert!(maybe.0 <= p.0 && p.0 <= maybe.1, "seed {seed} object {o}");
                             assert!(culling.rectangles[o].contains(p), "seed {seed} object {o}");
                             let coverage = culling.coverage(o, p);
                             assert_ne!(coverage, Coverage::Outside, "seed {seed} object {o}");

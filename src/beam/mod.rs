@@ -52,7 +52,7 @@ use crate::accel::octree::{
 };
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
-use crate::math::{Ray, Vec3};
+use crate::math::{Aabb, Ray, Vec3};
 use crate::render::sampling::{SampleGrid, Tile};
 use crate::scene::Camera;
 use crate::stats::{RayCounters, TraceStats};
@@ -203,6 +203,20 @@ pub struct BeamTracer<'a> {
     view: OnceLock<CameraView>,
 }
 
+/// A beam's stay in an occupied cell: the cell's box and the beam's identifier.
+struct Visit {
+    bounds: Aabb,
+    id: u32,
+}
+
+/// One of the visited cell's objects: its index, shape and the distance of
+/// its box from the eye.
+struct Candidate<'a> {
+    index: u32,
+    object: &'a Primitive,
+    near: f64,
+}
+
 /// The per-sample arrays and stacks of a tile's traversal, kept per thread
 /// from tile to tile (fresh ones cost page faults at every tile).
 #[derive(Default)]
@@ -274,6 +288,53 @@ impl TileTrace<'_> {
     fn ray(&self, s: usize) -> Ray {
         self.grid.camera.primary_ray_along(self.directions[s])
     }
+    /// Sample `s` against the visited cell's object `candidate`: whether
+    /// `s` stays pending for the cell's later objects (not once its best hit
+    /// is nearer than the object's box). `coverage` says where its ray
+    /// passes, asked only when the object can still matter. A sample is
+    /// finished, and leaves `mask`, once its best hit lies in the cell, so
+    /// before the ray leaves it (the point rounded within far less than the
+    /// octree's margin, and every object within the margin of the cell is
+    /// one of its own); such a hit is on one of the cell's objects, so this
+    /// is seen when that object is tested, or skipped as the best one.
+    #[inline]
+    fn test_sample(
+        &mut self,
+        mask: &mut SampleMask,
+        visit: &Visit,
+        candidate: &Candidate,
+        s: usize,
+        coverage: impl FnOnce(&Self) -> Coverage,
+    ) -> bool {
+        let o = candidate.index;
+        if self.best[s].is_some_and(|hit| hit.t < candidate.near) {
+            return false;
+        }
+        if self.best[s].is_none_or(|hit| hit.object != o) {
+            let coverage = coverage(self);
+            if coverage == Coverage::Outside {
+                return true;
+            }
+            self.stats.primary.intersection_tests += 1;
+            self.trace(s, 1, visit.id);
+            let ray = self.ray(s);
+            let hit_t = if coverage == Coverage::Inside {
+                candidate.object.intersect_inside_outline(&ray)
+            } else {
+                candidate.object.intersect(&ray)
+            };
+            let Some(t) = hit_t else {
+                return true;
+            };
+            self.best[s] = Hit::earliest(self.best[s], Some(Hit { t, object: o }));
+        }
+        let eye = self.grid.camera.eye;
+        if self.best[s].is_some_and(|hit| visit.bounds.contains(eye + self.directions[s] * hit.t)) {
+            mask.remove(s);
+        }
+        true
+    }
+
     /// `polygon` cut to the bounding rectangle of the samples of `mask`.
     fn shrink(&self, polygon: ConvexPolygon, mask: &SampleMask) -> ConvexPolygon {
         let Some((columns, rows)) = mask.bounds() else {
@@ -495,23 +556,18 @@ impl<'a> BeamTracer<'a> {
             t.tested[s] = cell;
             true
         });
-        // A sample is finished once its best hit lies in the cell, so before
-        // the ray leaves it (the point rounded within far less than the
-        // octree's margin, and every object within the margin of the cell is
-        // one of its own). Such a hit is on an object of the cell, so this is
-        // seen when that object is tested or skipped as the best one.
-        let (bounds, eye) = (self.tree().node(cell).bounds, t.grid.camera.eye);
-        let finish_if_inside = |mask: &mut SampleMask, s: usize, best: &Option<Hit>, dir: Vec3| {
-            if best.is_some_and(|hit| bounds.contains(eye + dir * hit.t)) {
-                mask.remove(s);
-            }
+        let visit = Visit {
+            bounds: self.tree().node(cell).bounds,
+            id: beam.id,
         };
+        let regular = t.grid.jitter_seed.is_none();
+        let width = t.lattice.tile.width();
         let (lo, hi) = beam.polygon.bounds();
         for &o in self.cells.objects_in(&view.by_distance, cell) {
             if pending_count == 0 {
                 break;
             }
-            let (rect, near) = (view.rectangles[o as usize], view.near[o as usize]);
+            let rect = view.rectangles[o as usize];
             if rect.max.0 < lo.0 - t.eps
                 || rect.min.0 > hi.0 + t.eps
                 || rect.max.1 < lo.1 - t.eps
@@ -525,43 +581,48 @@ impl<'a> BeamTracer<'a> {
             ) else {
                 continue;
             };
-            let object = &self.objects[o as usize];
-            pending_count -= pending.retain_in(rows, columns, |s| {
-                if t.best[s].is_some_and(|hit| hit.t < near) {
-                    return false;
-                }
-                let p = t.points[s];
-                if !rect.contains(p) {
-                    return true;
-                }
-                if t.best[s].is_some_and(|hit| hit.object == o) {
-                    finish_if_inside(&mut mask, s, &t.best[s], t.directions[s]);
-                    return true;
-                }
-                let coverage = view.coverage(o as usize, p);
-                if coverage == Coverage::Outside {
-                    return true;
-                }
-                t.stats.primary.intersection_tests += 1;
-                t.trace(s, 1, beam.id);
-                let ray = t.ray(s);
-                let hit_t = if coverage == Coverage::Inside {
-                    object.intersect_inside_outline(&ray)
-                } else {
-                    object.intersect(&ray)
+            let candidate = Candidate {
+                index: o,
+                object: &self.objects[o as usize],
+                near: view.near[o as usize],
+            };
+            if !regular {
+                // Jittered: each sample's own point against the silhouette.
+                pending_count -= pending.retain_in(rows, columns, |s| {
+                    t.test_sample(&mut mask, &visit, &candidate, s, |t| {
+                        let p = t.points[s];
+                        if rect.contains(p) {
+                            view.coverage(o as usize, p)
+                        } else {
+                            Coverage::Outside
+                        }
+                    })
+                });
+                continue;
+            }
+            // Regular: a row's samples share one y, so the silhouette cuts
+            // each row once.
+            let Some((first, last)) = pending.held_rows_in(rows) else {
+                continue;
+            };
+            for row in first..=last {
+                let y = t.points[(row * width) as usize].1;
+                let (maybe, inside) = view.row_spans(o as usize, y);
+                let Some(columns) = t.lattice.columns_meeting(maybe.0, maybe.1) else {
+                    continue;
                 };
-                if let Some(hit_t) = hit_t {
-                    t.best[s] = Hit::earliest(
-                        t.best[s],
-                        Some(Hit {
-                            t: hit_t,
-                            object: o,
-                        }),
-                    );
-                    finish_if_inside(&mut mask, s, &t.best[s], t.directions[s]);
-                }
-                true
-            });
+                let inside = t.lattice.columns_within(inside.0, inside.1);
+                pending_count -= pending.retain_in((row, row), columns, |s| {
+                    let column = s as u32 - row * width;
+                    t.test_sample(&mut mask, &visit, &candidate, s, |_| {
+                        if inside.is_some_and(|(a, b)| a <= column && column <= b) {
+                            Coverage::Inside
+                        } else {
+                            Coverage::Unsure
+                        }
+                    })
+                });
+            }
         }
         t.pending = pending;
         stop_timer(timer, &mut t.stats.beam.intersection_nanos);
