@@ -77,10 +77,10 @@ impl SampleMask {
         self.bits[((row - self.row0) * self.words + w) as usize] = bits;
     }
 
-    /// Removes the sample at `slot`, if held.
+    /// Removes the sample at `slot`, of row `row`, if held.
     #[inline]
-    pub fn remove(&mut self, slot: usize) {
-        let (row, column) = (slot as u32 / self.width, slot as u32 % self.width);
+    pub fn remove(&mut self, row: u32, slot: usize) {
+        let column = slot as u32 - row * self.width;
         if self.rows().contains(&row) {
             self.bits[((row - self.row0) * self.words + column / 64) as usize] &=
                 !(1u64 << (column % 64));
@@ -237,15 +237,15 @@ mod tests {
         assert_eq!(other.retain_in((0, 9), (0, 69), |s| s != 3 * 70 + 1), 1);
         assert_eq!(other.count(), 2);
         assert_eq!(other.retain_in((4, 4), (0, 69), |_| false), 0);
-        m.remove(3 * 70 + 3);
-        m.remove(0); // not held: no effect
+        m.remove(3, 3 * 70 + 3);
+        m.remove(0, 0); // not held: no effect
         let t = m.clone().trimmed();
         assert_eq!(t.rows(), 3..6);
         assert_eq!(t.count(), 2);
         assert_eq!(t.word(5, 1), 1);
         assert_eq!(t.word(1, 0), 0);
-        m.remove(3 * 70 + 1);
-        m.remove(5 * 70 + 64);
+        m.remove(3, 3 * 70 + 1);
+        m.remove(5, 5 * 70 + 64);
         assert!(m.is_empty() && m.bounds().is_none());
         assert_eq!(m.trimmed().count(), 0);
     }

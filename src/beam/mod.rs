@@ -288,7 +288,7 @@ impl TileTrace<'_> {
     fn ray(&self, s: usize) -> Ray {
         self.grid.camera.primary_ray_along(self.directions[s])
     }
-    /// Sample `s` against the visited cell's object `candidate`: whether
+    /// Sample `s`, of tile row `row`, against the visited cell's object `candidate`: whether
     /// `s` stays pending for the cell's later objects (not once its best hit
     /// is nearer than the object's box). `coverage` says where its ray
     /// passes, asked only when the object can still matter. A sample is
@@ -303,6 +303,7 @@ impl TileTrace<'_> {
         mask: &mut SampleMask,
         visit: &Visit,
         candidate: &Candidate,
+        row: u32,
         s: usize,
         coverage: impl FnOnce(&Self) -> Coverage,
     ) -> bool {
@@ -317,11 +318,10 @@ impl TileTrace<'_> {
             }
             self.stats.primary.intersection_tests += 1;
             self.trace(s, 1, visit.id);
-            let ray = self.ray(s);
             let hit_t = if coverage == Coverage::Inside {
-                candidate.object.intersect_inside_outline(&ray)
+                candidate.object.intersect_inside_outline(&self.ray(s))
             } else {
-                candidate.object.intersect(&ray)
+                candidate.object.intersect(&self.ray(s))
             };
             let Some(t) = hit_t else {
                 return true;
@@ -330,7 +330,7 @@ impl TileTrace<'_> {
         }
         let eye = self.grid.camera.eye;
         if self.best[s].is_some_and(|hit| visit.bounds.contains(eye + self.directions[s] * hit.t)) {
-            mask.remove(s);
+            mask.remove(row, s);
         }
         true
     }
@@ -586,26 +586,26 @@ impl<'a> BeamTracer<'a> {
                 object: &self.objects[o as usize],
                 near: view.near[o as usize],
             };
-            if !regular {
-                // Jittered: each sample's own point against the silhouette.
-                pending_count -= pending.retain_in(rows, columns, |s| {
-                    t.test_sample(&mut mask, &visit, &candidate, s, |t| {
-                        let p = t.points[s];
-                        if rect.contains(p) {
-                            view.coverage(o as usize, p)
-                        } else {
-                            Coverage::Outside
-                        }
-                    })
-                });
-                continue;
-            }
-            // Regular: a row's samples share one y, so the silhouette cuts
-            // each row once.
             let Some((first, last)) = pending.held_rows_in(rows) else {
                 continue;
             };
             for row in first..=last {
+                if !regular {
+                    // Jittered: each sample's own point against the silhouette.
+                    pending_count -= pending.retain_in((row, row), columns, |s| {
+                        t.test_sample(&mut mask, &visit, &candidate, row, s, |t| {
+                            let p = t.points[s];
+                            if rect.contains(p) {
+                                view.coverage(o as usize, p)
+                            } else {
+                                Coverage::Outside
+                            }
+                        })
+                    });
+                    continue;
+                }
+                // Regular: a row's samples share one y, so the silhouette
+                // cuts the row once.
                 let y = t.points[(row * width) as usize].1;
                 let (maybe, inside) = view.row_spans(o as usize, y);
                 let Some(columns) = t.lattice.columns_meeting(maybe.0, maybe.1) else {
@@ -614,7 +614,7 @@ impl<'a> BeamTracer<'a> {
                 let inside = t.lattice.columns_within(inside.0, inside.1);
                 pending_count -= pending.retain_in((row, row), columns, |s| {
                     let column = s as u32 - row * width;
-                    t.test_sample(&mut mask, &visit, &candidate, s, |_| {
+                    t.test_sample(&mut mask, &visit, &candidate, row, s, |_| {
                         if inside.is_some_and(|(a, b)| a <= column && column <= b) {
                             Coverage::Inside
                         } else {
