@@ -160,11 +160,6 @@ impl SampleMask {
         removed
     }
 
-    /// Removes the samples `keep` answers `false` for; returns how many.
-    pub fn retain(&mut self, keep: impl FnMut(usize) -> bool) -> usize {
-        self.retain_in((0, u32::MAX), (0, u32::MAX), keep)
-    }
-
     /// Calls `visit(slot)` for every sample, in the tile's sample order.
     pub fn for_each(&self, visit: impl FnMut(usize)) {
         self.for_each_in((0, u32::MAX), (0, u32::MAX), visit);

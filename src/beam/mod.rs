@@ -203,10 +203,20 @@ pub struct BeamTracer<'a> {
     view: OnceLock<CameraView>,
 }
 
-/// A beam's stay in an occupied cell: the cell's box and the beam's identifier.
+/// A beam's stay in an occupied cell: the cell, its box, the visit's number
+/// in the tile and the beam's identifier.
 struct Visit {
+    cell: NodeId,
     bounds: Aabb,
+    number: u32,
     id: u32,
+}
+
+/// The last cell a sample was tested in, and the number of that visit.
+#[derive(Clone, Copy)]
+struct Tested {
+    cell: NodeId,
+    visit: u32,
 }
 
 /// One of the visited cell's objects: its index, shape and the distance of
@@ -223,7 +233,7 @@ struct Candidate<'a> {
 struct TileScratch {
     points: Vec<Point>,
     directions: Vec<Vec3>,
-    tested: Vec<NodeId>,
+    tested: Vec<Tested>,
     pending: SampleMask,
     stack: Vec<Beam>,
 }
@@ -249,8 +259,11 @@ struct TileTrace<'g> {
     /// need it two or more times, to test objects and to leave cells).
     directions: Vec<Vec3>,
     best: &'g mut [Option<Hit>],
-    /// The last cell whose objects each sample was tested against.
-    tested: Vec<NodeId>,
+    /// The last cell whose objects each sample was tested against, and in
+    /// which visit.
+    tested: Vec<Tested>,
+    /// Visits to occupied cells so far.
+    visits: u32,
     /// Room for the samples still to test in the current visit.
     pending: SampleMask,
     stack: Vec<Beam>,
@@ -309,6 +322,19 @@ impl TileTrace<'_> {
     ) -> bool {
         let o = candidate.index;
         if self.best[s].is_some_and(|hit| hit.t < candidate.near) {
+            return false;
+        }
+        // Another visit to this cell already tested the sample against all
+        // of its objects (leaving the visit's pending samples only by this
+        // distance test, which stays true).
+        let tested = &mut self.tested[s];
+        if tested.cell != visit.cell {
+            *tested = Tested {
+                cell: visit.cell,
+                visit: visit.number,
+            };
+        } else if tested.visit != visit.number {
+            self.stats.beam.samples_tested_again += 1;
             return false;
         }
         if self.best[s].is_none_or(|hit| hit.object != o) {
@@ -542,21 +568,16 @@ impl<'a> BeamTracer<'a> {
         // Each object, nearest first, is tested only by the samples inside
         // its screen rectangle whose best hit is not nearer than its box.
         let view = t.view;
-        // The samples still to test in this visit: not those another visit
-        // already tested here; a sample leaves once its best hit is nearer
-        // than the next object's box (then than all the rest, nearer first).
+        // The samples still to test in this visit: a sample leaves once its
+        // best hit is nearer than the next object's box (then than all the
+        // rest, nearer first), or once found tested here in another visit.
         let mut pending = std::mem::take(&mut t.pending);
         pending.clone_from(&mask);
         let mut pending_count = pending.count();
-        pending_count -= pending.retain(|s| {
-            if t.tested[s] == cell {
-                t.stats.beam.samples_tested_again += 1;
-                return false;
-            }
-            t.tested[s] = cell;
-            true
-        });
+        t.visits += 1;
         let visit = Visit {
+            cell,
+            number: t.visits,
             bounds: self.tree().node(cell).bounds,
             id: beam.id,
         };
@@ -724,7 +745,13 @@ impl PrimaryVisibility for BeamTracer<'_> {
                 .map(|&(x, y)| grid.camera.direction(x, y).normalize()),
         );
         scratch.tested.clear();
-        scratch.tested.resize(n, NO_NODE);
+        scratch.tested.resize(
+            n,
+            Tested {
+                cell: NO_NODE,
+                visit: 0,
+            },
+        );
         let mut t = TileTrace {
             grid,
             view,
@@ -735,6 +762,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
             directions: scratch.directions,
             best: hits,
             tested: scratch.tested,
+            visits: 0,
             pending: scratch.pending,
             stack: scratch.stack,
             stats,
