@@ -638,7 +638,9 @@ mod tests {
                 let t = objects[0].intersect(&ray).map(f64::to_bits);
                 assert!(t.is_some(), "seed {seed}: no hit at {inside:?}");
                 assert_eq!(
-                    objects[0].intersect_inside_outline(&ray).map(f64::to_bits),
+                    objects[0]
+                        .intersect_inside_outline(ray.origin, ray.dir, (ray.t_min, ray.t_max))
+                        .map(f64::to_bits),
                     t,
                     "seed {seed}"
                 );
@@ -754,7 +756,11 @@ mod tests {
                     for (o, object) in objects.iter().enumerate() {
                         if culling.coverage(o, p) == Coverage::Inside {
                             inside += 1;
-                            let fast = object.intersect_inside_outline(&ray);
+                            let fast = object.intersect_inside_outline(
+                                ray.origin,
+                                ray.dir,
+                                (ray.t_min, ray.t_max),
+                            );
                             assert_eq!(
                                 fast.map(f64::to_bits),
                                 object.intersect(&ray).map(f64::to_bits),
@@ -764,7 +770,13 @@ mod tests {
                         let (maybe, inside_row) = culling.row_spans(o, p.1);
                         if inside_row.0 <= p.0 && p.0 <= inside_row.1 {
                             assert_eq!(
-                                object.intersect_inside_outline(&ray).map(f64::to_bits),
+                                object
+                                    .intersect_inside_outline(
+                                        ray.origin,
+                                        ray.dir,
+                                        (ray.t_min, ray.t_max)
+                                    )
+                                    .map(f64::to_bits),
                                 object.intersect(&ray).map(f64::to_bits),
                                 "seed {seed} object {o}"
                             );

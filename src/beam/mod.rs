@@ -208,6 +208,9 @@ pub struct BeamTracer<'a> {
 struct Visit {
     cell: NodeId,
     bounds: Aabb,
+    /// Whether the beam can leave the cell into another one (else finished
+    /// samples need not be told apart).
+    leads_on: bool,
     number: u32,
     id: u32,
 }
@@ -345,7 +348,11 @@ impl TileTrace<'_> {
             self.stats.primary.intersection_tests += 1;
             self.trace(s, 1, visit.id);
             let hit_t = if coverage == Coverage::Inside {
-                candidate.object.intersect_inside_outline(&self.ray(s))
+                candidate.object.intersect_inside_outline(
+                    self.grid.camera.eye,
+                    self.directions[s],
+                    Camera::PRIMARY_RANGE,
+                )
             } else {
                 candidate.object.intersect(&self.ray(s))
             };
@@ -355,7 +362,10 @@ impl TileTrace<'_> {
             self.best[s] = Hit::earliest(self.best[s], Some(Hit { t, object: o }));
         }
         let eye = self.grid.camera.eye;
-        if self.best[s].is_some_and(|hit| visit.bounds.contains(eye + self.directions[s] * hit.t)) {
+        if visit.leads_on
+            && self.best[s]
+                .is_some_and(|hit| visit.bounds.contains(eye + self.directions[s] * hit.t))
+        {
             mask.remove(row, s);
         }
         true
@@ -575,10 +585,22 @@ impl<'a> BeamTracer<'a> {
         pending.clone_from(&mask);
         let mut pending_count = pending.count();
         t.visits += 1;
+        let bounds = self.tree().node(cell).bounds;
+        let root = self.tree().root().bounds;
+        let leads_on = Face::ALL.into_iter().any(|face| {
+            let a = face.axis();
+            can_exit_through(&t.grid.camera, &bounds, face)
+                && if face.positive() {
+                    bounds.max[a] < root.max[a]
+                } else {
+                    bounds.min[a] > root.min[a]
+                }
+        });
         let visit = Visit {
             cell,
             number: t.visits,
-            bounds: self.tree().node(cell).bounds,
+            bounds,
+            leads_on,
             id: beam.id,
         };
         let regular = t.grid.jitter_seed.is_none();

@@ -1,7 +1,7 @@
 //! The experiments of the paper (its figures 6 and 7), and more: a matrix
 //! of scenes × samples per pixel × resolutions × methods, each cell rendered
 //! (or, with [`BenchConfig::primary_only`], its primary visibility traced
-//! alone through [`trace_primary`]) [`BenchConfig::repeats`] times.
+//! alone through [`count_primary`]) [`BenchConfig::repeats`] times.
 //!
 //! Each repeat builds the accelerator afresh, so a cell keeps four times
 //! apart, as median, minimum and maximum over its repeats: build, primary
@@ -32,7 +32,7 @@ pub mod report;
 use crate::accel::octree::OctreeOptions;
 use crate::accel::{self, AccelKind, BuildOptions};
 use crate::render::sampling::SampleGrid;
-use crate::render::{render, trace_primary, RenderSettings};
+use crate::render::{count_primary, render, RenderSettings};
 use crate::scene::generate::Generator;
 use crate::scene::{CameraError, ParseOptions, Scene, SceneError};
 use crate::stats::TraceStats;
@@ -625,7 +625,7 @@ impl Bench {
         let primary = primary_of(&*accel, &ray_by_ray);
         let (primary_seconds, shading, stats) = if self.config.primary_only {
             let start = Instant::now();
-            let (_, stats) = trace_primary(grid, primary, settings.tile_pixels, false, &|| {});
+            let stats = count_primary(grid, primary, settings.tile_pixels);
             (start.elapsed().as_secs_f64(), None, stats)
         } else {
             let out = render(scene, &*accel, primary, settings, &|| {})?;

@@ -37,15 +37,21 @@ impl Primitive {
         }
     }
 
-    /// [`Primitive::intersect`] for a ray known to pass well inside the
-    /// outline of a polygon (as [`Polygon::accepted_outline`] gives it, so
-    /// that its inside test would accept): the plane's `t` alone, the same
-    /// to the bit. Other shapes take the whole test.
+    /// [`Primitive::intersect`] for the ray from `origin` along the unit
+    /// vector `dir`, `t` in `range`, known to pass well inside the outline
+    /// of a polygon (as [`Polygon::accepted_outline`] gives it, so that its
+    /// inside test would accept): the plane's `t` alone, the same to the
+    /// bit. Other shapes take the whole test.
     #[inline]
-    pub fn intersect_inside_outline(&self, ray: &Ray) -> Option<f64> {
+    pub fn intersect_inside_outline(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        range: (f64, f64),
+    ) -> Option<f64> {
         match self {
-            Primitive::Polygon(p) => p.plane_hit(ray),
-            _ => self.intersect(ray),
+            Primitive::Polygon(p) => p.plane_hit_along(origin, dir, range),
+            _ => self.intersect(&Ray::along_unit(origin, dir, range.0, range.1)),
         }
     }
 

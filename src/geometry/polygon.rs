@@ -105,12 +105,18 @@ impl Polygon {
     /// plane: [`Polygon::intersect`] without its inside test.
     #[inline]
     pub fn plane_hit(&self, ray: &Ray) -> Option<f64> {
-        let denom = self.normal.dot(ray.dir);
+        self.plane_hit_along(ray.origin, ray.dir, (ray.t_min, ray.t_max))
+    }
+
+    /// The same for the ray from `origin` along `dir`, `t` in `range`.
+    #[inline]
+    pub fn plane_hit_along(&self, origin: Vec3, dir: Vec3, range: (f64, f64)) -> Option<f64> {
+        let denom = self.normal.dot(dir);
         if denom == 0.0 {
             return None;
         }
-        let t = (self.plane_offset - self.normal.dot(ray.origin)) / denom;
-        (t > ray.t_min && t < ray.t_max).then_some(t)
+        let t = (self.plane_offset - self.normal.dot(origin)) / denom;
+        (t > range.0 && t < range.1).then_some(t)
     }
 
     /// The distance of `point` from the polygon's plane.

@@ -88,13 +88,10 @@ pub fn trace_primary(
         .tiles(tile_pixels)
         .into_par_iter()
         .map(|tile| {
-            let mut stats = TraceStats::default();
-            let mut hits = vec![None; tile.len()];
+            let mut hits = Vec::new();
             let mut traces = vec![SampleTrace::default(); if with_traces { tile.len() } else { 0 }];
             let wanted = with_traces.then_some(traces.as_mut_slice());
-            primary.first_hits(grid, &tile, &mut hits, &mut stats, wanted);
-            stats.primary.rays += tile.len() as u64;
-            stats.primary_hits += hits.iter().filter(|h| h.is_some()).count() as u64;
+            let stats = trace_tile(grid, primary, &tile, &mut hits, wanted);
             progress();
             (TileHits { tile, hits, traces }, stats)
         })
@@ -108,6 +105,44 @@ pub fn trace_primary(
         })
         .collect();
     (tiles, total)
+}
+
+/// The first hits of `tile` into `hits` (made the tile's length), with
+/// their counters.
+fn trace_tile(
+    grid: &SampleGrid,
+    primary: &dyn PrimaryVisibility,
+    tile: &Tile,
+    hits: &mut Vec<Option<Hit>>,
+    traces: Option<&mut [SampleTrace]>,
+) -> TraceStats {
+    let mut stats = TraceStats::default();
+    hits.clear();
+    hits.resize(tile.len(), None);
+    primary.first_hits(grid, tile, hits, &mut stats, traces);
+    stats.primary.rays += tile.len() as u64;
+    stats.primary_hits += hits.iter().filter(|h| h.is_some()).count() as u64;
+    stats
+}
+
+/// The counters of primary visibility over every tile of `grid`, each
+/// tile's hits made in a buffer reused from tile to tile and then dropped:
+/// primary visibility alone, as the benchmark times it (keeping every hit
+/// for shading costs the same for every method: a page fault per 256 hits).
+pub fn count_primary(
+    grid: &SampleGrid,
+    primary: &dyn PrimaryVisibility,
+    tile_pixels: u32,
+) -> TraceStats {
+    grid.tiles(tile_pixels)
+        .into_par_iter()
+        .map_init(Vec::new, |hits, tile| {
+            trace_tile(grid, primary, &tile, hits, None)
+        })
+        .reduce(TraceStats::default, |mut total, stats| {
+            total += stats;
+            total
+        })
 }
 
 /// Renders `scene` with `accel` for secondary rays and `primary` for first

@@ -111,8 +111,12 @@ impl Camera {
     /// The primary ray along the unit vector `dir` (the normalised
     /// [`Camera::direction`] of its screen point).
     pub fn primary_ray_along(&self, dir: Vec3) -> Ray {
-        Ray::along_unit(self.eye, dir, 0.0, f64::INFINITY)
+        let (t_min, t_max) = Camera::PRIMARY_RANGE;
+        Ray::along_unit(self.eye, dir, t_min, t_max)
     }
+
+    /// The `t` range of primary rays.
+    pub const PRIMARY_RANGE: (f64, f64) = (0.0, f64::INFINITY);
 
     /// The screen point of a direction, or `None` when it does not point forward.
     pub fn project_direction(&self, dir: Vec3) -> Option<(f64, f64)> {
