@@ -83,7 +83,7 @@ pub struct BeamOptions {
     /// one by one. Default 32, chosen by instruction counts (callgrind) of
     /// primary visibility over balls-4 and the paper's two scenes (see the
     /// README): with the default cells, 1, 8 and 32 are within 1 % of each
-    /// other everywhere measured, 128 up to 10 % worse (balls-4).
+    /// other everywhere measured, 128 up to 22 % worse (balls-4).
     pub threshold: usize,
     pub neighbours: BeamNeighbours,
     /// Beams travel through the largest octree nodes holding at most this
