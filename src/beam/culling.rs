@@ -566,6 +566,44 @@ mod tests {
         objects
     }
 
+    /// A 32x32 camera from `from` towards `at` (random up and angle) and the
+    /// view of `objects` from it, `None` if the camera is degenerate.
+    fn view_of(
+        objects: &[Primitive],
+        from: Vec3,
+        at: Vec3,
+        rng: &mut SplitMix64,
+    ) -> Option<(Camera, CameraView)> {
+        let tree = Octree::build(objects, OctreeOptions::default());
+        let cells = BeamCells::new(&tree, 16);
+        let view = View {
+            from,
+            at,
+            up: rng.direction(),
+            angle_degrees: rng.range(10.0, 150.0),
+            hither: 0.0,
+            width: 32,
+            height: 32,
+        };
+        let camera = Camera::from_view(&view).ok()?;
+        let culling = CameraView::new(&camera, objects, &tree, &cells);
+        Some((camera, culling))
+    }
+
+    /// The last point towards `outside` from `inside` (where `holds` is
+    /// true) at which `holds` still is, by 80 bisections.
+    fn last_holding(mut inside: Point, mut outside: Point, holds: impl Fn(Point) -> bool) -> Point {
+        for _ in 0..80 {
+            let mid = ((inside.0 + outside.0) / 2.0, (inside.1 + outside.1) / 2.0);
+            if holds(mid) {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        inside
+    }
+
     /// At the very edge of where a polygon's coverage is `Inside` (found by
     /// bisection towards points that are not), the plane's `t` is still the
     /// intersection test's answer: for triangles and quads seen from near
@@ -591,26 +629,14 @@ mod tests {
                 continue;
             };
             let objects = vec![Primitive::Polygon(polygon)];
-            let tree = Octree::build(&objects, OctreeOptions::default());
-            let cells = BeamCells::new(&tree, 16);
             // Eyes near and far; every fourth one almost in the plane.
             let mut from = c + rng.direction() * rng.range(0.05, 50.0) * size;
             if seed % 4 == 1 {
                 from = from - n * (n.dot(from - c) * (1.0 - 1e-4));
             }
-            let view = View {
-                from,
-                at: c,
-                up: rng.direction(),
-                angle_degrees: rng.range(10.0, 150.0),
-                hither: 0.0,
-                width: 32,
-                height: 32,
-            };
-            let Ok(camera) = Camera::from_view(&view) else {
+            let Some((camera, culling)) = view_of(&objects, from, c, &mut rng) else {
                 continue;
             };
-            let culling = CameraView::new(&camera, &objects, &tree, &cells);
             let centre = camera.lattice_point(16.0, 16.0, 1);
             let reach = camera.lattice_point(0.0, 0.0, 1);
             for _ in 0..20 {
@@ -619,20 +645,11 @@ mod tests {
                     centre.0 + (reach.0 - centre.0).abs() * 2.0 * angle.cos(),
                     centre.1 + (reach.1 - centre.1).abs() * 2.0 * angle.sin(),
                 );
-                let (mut inside, mut outside) = (centre, far);
-                if culling.coverage(0, inside) != Coverage::Inside
-                    || culling.coverage(0, outside) == Coverage::Inside
-                {
+                let surely_inside = |p: Point| culling.coverage(0, p) == Coverage::Inside;
+                if !surely_inside(centre) || surely_inside(far) {
                     continue;
                 }
-                for _ in 0..80 {
-                    let mid = ((inside.0 + outside.0) / 2.0, (inside.1 + outside.1) / 2.0);
-                    if culling.coverage(0, mid) == Coverage::Inside {
-                        inside = mid;
-                    } else {
-                        outside = mid;
-                    }
-                }
+                let inside = last_holding(centre, far, surely_inside);
                 edges_found += 1;
                 let ray = camera.primary_ray(inside.0, inside.1);
                 let t = objects[0].intersect(&ray).map(f64::to_bits);
@@ -670,22 +687,16 @@ mod tests {
                 }
             };
             let objects = vec![object];
-            let tree = Octree::build(&objects, OctreeOptions::default());
-            let cells = BeamCells::new(&tree, 16);
-            let view = View {
-                from: c + rng.direction() * size * rng.range(1.2, 30.0),
-                at: c + rng.in_cube(size * 0.3),
-                up: rng.direction(),
-                angle_degrees: rng.range(10.0, 150.0),
-                hither: 0.0,
-                width: 32,
-                height: 32,
-            };
-            let Ok(camera) = Camera::from_view(&view) else {
+            let from = c + rng.direction() * size * rng.range(1.2, 30.0);
+            let at = c + rng.in_cube(size * 0.3);
+            let Some((camera, culling)) = view_of(&objects, from, at, &mut rng) else {
                 continue;
             };
-            let culling = CameraView::new(&camera, &objects, &tree, &cells);
-            let hits = |x: f64, y: f64| objects[0].intersect(&camera.primary_ray(x, y)).is_some();
+            let hits = |p: Point| {
+                objects[0]
+                    .intersect(&camera.primary_ray(p.0, p.1))
+                    .is_some()
+            };
             let (left, top) = camera.lattice_point(0.0, 0.0, 1);
             let (right, bottom) = camera.lattice_point(32.0, 32.0, 1);
             for row in 0..16 {
@@ -695,19 +706,13 @@ mod tests {
                     .collect();
                 let (maybe, _) = culling.row_spans(0, y);
                 for pair in xs.windows(2) {
-                    let (mut hit, mut miss) = match (hits(pair[0], y), hits(pair[1], y)) {
-                        (true, false) => (pair[0], pair[1]),
-                        (false, true) => (pair[1], pair[0]),
+                    let (a, b) = ((pair[0], y), (pair[1], y));
+                    let (hit, miss) = match (hits(a), hits(b)) {
+                        (true, false) => (a, b),
+                        (false, true) => (b, a),
                         _ => continue,
                     };
-                    for _ in 0..80 {
-                        let mid = (hit + miss) / 2.0;
-                        if hits(mid, y) {
-                            hit = mid;
-                        } else {
-                            miss = mid;
-                        }
-                    }
+                    let hit = last_holding(hit, miss, hits).0;
                     edges_found += 1;
                     assert!(
                         maybe.0 <= hit && hit <= maybe.1,
