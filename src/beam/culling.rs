@@ -84,15 +84,13 @@ impl CameraView {
             .zip(&silhouettes)
             .map(|(b, silhouette)| {
                 let rectangle = screen_rectangle(camera, b);
-                let Silhouette::Convex {
-                    first, len, eps, ..
-                } = *silhouette
-                else {
+                let Silhouette::Convex(convex) = silhouette else {
                     return rectangle;
                 };
-                let grown = edges[first as usize..(first + len as u32) as usize]
-                    .iter()
-                    .map(|e| HalfPlane { c: e.c + eps, ..*e });
+                let grown = convex.edges(&edges).iter().map(|e| HalfPlane {
+                    c: e.c + convex.eps,
+                    ..*e
+                });
                 let seen = screen.clip_sequence(grown, false);
                 if seen.is_empty() {
                     return ScreenRectangle::NOTHING;
@@ -138,19 +136,14 @@ impl CameraView {
                     Coverage::Outside
                 }
             }
-            Silhouette::Convex {
-                first,
-                len,
-                eps,
-                inner,
-            } => {
+            Silhouette::Convex(convex) => {
                 let mut well_inside = true;
-                for e in &self.edges[first as usize..first as usize + len as usize] {
+                for e in convex.edges(&self.edges) {
                     let value = e.value(p);
-                    if value < -eps {
+                    if value < -convex.eps {
                         return Coverage::Outside;
                     }
-                    well_inside &= value >= inner;
+                    well_inside &= value >= convex.inner;
                 }
                 if well_inside {
                     Coverage::Inside
@@ -182,17 +175,12 @@ impl CameraView {
                     EMPTY_SPAN,
                 )
             }
-            Silhouette::Convex {
-                first,
-                len,
-                eps,
-                inner,
-            } => {
+            Silhouette::Convex(convex) => {
                 let (mut maybe, mut inside) = (within_rect, within_rect);
-                for e in &self.edges[first as usize..first as usize + len as usize] {
+                for e in convex.edges(&self.edges) {
                     let at_y = e.c + e.ny * y;
-                    maybe = cut(maybe, half_line(at_y + eps, e.nx));
-                    inside = cut(inside, half_line(at_y - inner, e.nx));
+                    maybe = cut(maybe, half_line(at_y + convex.eps, e.nx));
+                    inside = cut(inside, half_line(at_y - convex.inner, e.nx));
                 }
                 (maybe, inside)
             }
@@ -234,14 +222,26 @@ enum Silhouette {
         threshold: f64,
         span: f64,
     },
-    /// Screen points within `eps` of half-planes `first .. first + len`;
-    /// those at least `inner` inside them all are well inside the outline.
-    Convex {
-        first: u32,
-        len: u8,
-        eps: f64,
-        inner: f64,
-    },
+    /// The screen points within a convex polygon's edge planes.
+    Convex(ConvexSilhouette),
+}
+
+/// Screen points within `eps` of half-planes `first .. first + len` of
+/// [`CameraView`]'s edges; those at least `inner` inside them all are well
+/// inside the outline.
+#[derive(Clone, Copy)]
+struct ConvexSilhouette {
+    first: u32,
+    len: u8,
+    eps: f64,
+    inner: f64,
+}
+
+impl ConvexSilhouette {
+    /// Its half-planes among all of them.
+    fn edges<'a>(&self, all: &'a [HalfPlane]) -> &'a [HalfPlane] {
+        &all[self.first as usize..self.first as usize + self.len as usize]
+    }
 }
 
 /// Room for the half-planes of a convex silhouette.
@@ -370,12 +370,12 @@ impl Silhouette {
         } else {
             f64::INFINITY
         };
-        Silhouette::Convex {
+        Silhouette::Convex(ConvexSilhouette {
             first,
             len: planes.len() as u8,
             eps: 1e-9 * longest,
             inner,
-        }
+        })
     }
 }
 

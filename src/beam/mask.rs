@@ -5,7 +5,7 @@
 //!
 //! A mask holds the rows `row0 .. row0 + rows` of a tile (rows outside hold
 //! no sample), each as `words` 64-bit words whose bit `c % 64` of word
-//! `c / 64` stands for tile column `c`. Splitting, emptiness and counting
+//! `c / 64` stands for tile column `c`. Splitting and counting
 //! cost a few operations per row; only the samples actually tested cost
 //! per sample. Invariants: no bit is set at a column at or past the tile's
 //! width; a sample's slot is `row * width + column`, the tile's sample
@@ -89,10 +89,6 @@ impl SampleMask {
 
     pub fn count(&self) -> usize {
         self.bits.iter().map(|w| w.count_ones() as usize).sum()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.bits.iter().all(|&w| w == 0)
     }
 
     /// The rows (inclusive) of `rows` that this mask holds, `None` if none.
@@ -217,7 +213,7 @@ mod tests {
     #[test]
     fn set_remove_count_visit_bounds_trim() {
         let mut m = SampleMask::empty_rows(70, 2, 5);
-        assert!(m.is_empty());
+        assert_eq!(m.count(), 0);
         m.set_word(3, 0, 0b1010);
         m.set_word(5, 1, 0b1);
         assert_eq!(m.count(), 3);
@@ -241,7 +237,7 @@ mod tests {
         assert_eq!(t.word(1, 0), 0);
         m.remove(3, 3 * 70 + 1);
         m.remove(5, 5 * 70 + 64);
-        assert!(m.is_empty() && m.bounds().is_none());
+        assert!(m.count() == 0 && m.bounds().is_none());
         assert_eq!(m.trimmed().count(), 0);
     }
 }

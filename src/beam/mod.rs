@@ -764,7 +764,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
             scratch
                 .points
                 .iter()
-                .map(|&(x, y)| grid.camera.direction(x, y).normalize()),
+                .map(|&(x, y)| grid.camera.primary_direction(x, y)),
         );
         scratch.tested.clear();
         scratch.tested.resize(

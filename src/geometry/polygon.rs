@@ -95,20 +95,14 @@ impl Polygon {
 
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<f64> {
-        let t = self.plane_hit(ray)?;
+        let t = self.plane_hit_along(ray.origin, ray.dir, (ray.t_min, ray.t_max))?;
         let p = ray.at(t);
         self.contains_projected(p[self.u_axis], p[self.v_axis])
             .then_some(t)
     }
 
-    /// The `t` in `(ray.t_min, ray.t_max)` where the ray meets the polygon's
-    /// plane: [`Polygon::intersect`] without its inside test.
-    #[inline]
-    pub fn plane_hit(&self, ray: &Ray) -> Option<f64> {
-        self.plane_hit_along(ray.origin, ray.dir, (ray.t_min, ray.t_max))
-    }
-
-    /// The same for the ray from `origin` along `dir`, `t` in `range`.
+    /// The `t` in `range` where the ray from `origin` along `dir` meets the
+    /// polygon's plane: [`Polygon::intersect`] without its inside test.
     #[inline]
     pub fn plane_hit_along(&self, origin: Vec3, dir: Vec3, range: (f64, f64)) -> Option<f64> {
         let denom = self.normal.dot(dir);

@@ -105,11 +105,16 @@ impl Camera {
     /// The primary ray through screen point `(x, y)`: from the eye, unit
     /// direction, `t` in `(0, inf)`.
     pub fn primary_ray(&self, x: f64, y: f64) -> Ray {
-        self.primary_ray_along(self.direction(x, y).normalize())
+        self.primary_ray_along(self.primary_direction(x, y))
     }
 
-    /// The primary ray along the unit vector `dir` (the normalised
-    /// [`Camera::direction`] of its screen point).
+    /// The unit direction of the primary ray through screen point `(x, y)`.
+    pub fn primary_direction(&self, x: f64, y: f64) -> Vec3 {
+        self.direction(x, y).normalize()
+    }
+
+    /// The primary ray along the unit vector `dir` (a
+    /// [`Camera::primary_direction`]).
     pub fn primary_ray_along(&self, dir: Vec3) -> Ray {
         let (t_min, t_max) = Camera::PRIMARY_RANGE;
         Ray::along_unit(self.eye, dir, t_min, t_max)
