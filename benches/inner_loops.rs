@@ -5,23 +5,26 @@
 //!   rays of a 64x64 view of `scenes/teapot-6.nff`) through `octree-links`,
 //!   `bvh-sah` and `grid`, and a 64-ray subset through brute force;
 //! - `primary_tile`: primary visibility of one 32x32 tile at the centre of
-//!   a 256x256 view, by the beam tracer and ray by ray through
-//!   `octree-links`, on teapot-6 and on the paper's `paper-cluster`.
+//!   a 256x256 view, by the beam tracer (`beam`) and ray by ray through
+//!   `octree-links` and `bvh-sah`, on teapot-6 and on the paper's
+//!   `paper-cluster`.
 //!
 //! Throughput is in rays; `octobeam bench` measures whole renders.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use octobeam::accel::{self, AccelKind, BuildOptions};
+use octobeam::accel::{AccelKind, AccelSpec};
 use octobeam::math::Ray;
-use octobeam::render::sampling::{SampleGrid, Tile};
+use octobeam::method::{Method, MethodName};
+use octobeam::sampling::{SampleGrid, Tile};
 use octobeam::scene::{Camera, ParseOptions, Scene};
 use octobeam::stats::{RayCounters, TraceStats};
-use octobeam::visibility::{primary_of, RayByRay};
+use octobeam::visibility::PrimaryVisibility;
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
 
-const TEAPOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/teapot-6.nff");
+/// The SPD teapot, by the name `octobeam` takes (benches run in the package's root).
+const TEAPOT: &str = "teapot-6";
 
 /// A scene by the name `octobeam` takes (a file, or a generated scene).
 fn scene(spec: &str) -> Scene {
@@ -48,7 +51,7 @@ fn closest_hit(c: &mut Criterion) {
         AccelKind::Grid,
         AccelKind::Brute,
     ] {
-        let accel = accel::build(kind, &scene, &BuildOptions::default());
+        let accel = AccelSpec::of(kind).build(&scene.objects);
         let rays = if kind == AccelKind::Brute {
             &subset
         } else {
@@ -79,11 +82,13 @@ fn primary_tile(c: &mut Criterion) {
         };
         let mut group = c.benchmark_group(format!("primary_tile/{name}"));
         group.throughput(Throughput::Elements(tile.len() as u64));
-        for kind in [AccelKind::Beam, AccelKind::OctreeLinks] {
-            let accel = accel::build(kind, &scene, &BuildOptions::default());
-            let ray_by_ray = RayByRay { accel: &*accel };
-            let primary = primary_of(&*accel, &ray_by_ray);
-            group.bench_function(kind.name(), |b| {
+        for name in [
+            MethodName::PAPER_BEAM,
+            MethodName::rays(AccelKind::OctreeLinks),
+            MethodName::rays(AccelKind::BvhSah),
+        ] {
+            let primary = Method::of(name).build(&scene.objects);
+            group.bench_function(name.to_string(), |b| {
                 b.iter(|| {
                     let mut hits = vec![None; tile.len()];
                     let mut stats = TraceStats::default();

@@ -7,15 +7,15 @@
 //! One ray per pixel centre.
 
 use crate::accel::Hit;
-use crate::render::sampling::SampleGrid;
 use crate::render::trace_primary;
+use crate::sampling::SampleGrid;
 use crate::visibility::PrimaryVisibility;
 
 /// The first hit of every pixel centre, row-major from the top.
 pub fn pixel_hits(grid: &SampleGrid, primary: &dyn PrimaryVisibility) -> Vec<Option<Hit>> {
     let (w, h) = (grid.lattice_width(), grid.lattice_height());
     let mut all = vec![None; w as usize * h as usize];
-    let (tiles, _) = trace_primary(grid, primary, 16, false, &|| {});
+    let (tiles, _) = trace_primary(grid, primary, 16, false, false, &|| {});
     for t in tiles {
         for ((a, b), hit) in t.tile.cells().zip(t.hits) {
             all[(b * w + a) as usize] = hit;

@@ -5,27 +5,30 @@
 //! rather than per ray, against every classic acceleration structure, each
 //! exact against brute force.
 //!
-//! Module map:
-//! - [`math`]: vectors, rays, boxes.
+//! Module map, in layers: each module imports only from those above it
+//! (checked by `tests/layers.rs`).
+//! - [`math`], [`random`], [`stats`]: vectors, rays and boxes; the seeded
+//!   generator; per-thread counters.
 //! - [`geometry`]: the NFF primitives and their intersection routines.
-//! - [`scene`]: scenes, the exact NFF camera, the NFF parser.
-//! - [`accel`]: the accelerator interface and the methods by name.
+//! - [`scene`]: scenes, the exact NFF camera, the NFF parser, generators.
+//! - [`sampling`]: the sample lattice of an image and its tiles.
+//! - [`accel`]: ray-by-ray accelerators, each with its own options.
 //! - [`visibility`]: primary visibility as its own stage.
 //! - [`beam`]: the beam tracer: primary rays in beams through the octree.
-//! - [`render`]: Whitted shading, sampling, tiles, image output.
+//! - [`method`]: methods as compositions of a primary stage and an
+//!   accelerator, by name; the default method.
+//! - [`render`]: Whitted shading, tiles, image output.
 //! - [`hits`]: the first-hit dump for cross-checking renderers.
-//! - [`random`]: the seeded generator.
-//! - [`stats`]: per-thread counters.
 //! - [`bench`]: the paper's experiments: the matrix, its tables and plots.
 //!
 //! ```
-//! use octobeam::{accel, render, scene::Scene, visibility::RayByRay};
+//! use octobeam::{method::{Method, MethodName}, render, scene::Scene};
 //!
 //! let scene = Scene::default_scene();
-//! let bvh = accel::build(accel::AccelKind::Brute, &scene, &Default::default());
+//! let method = Method::of(MethodName::DEFAULT).build(&scene.objects);
 //! let mut settings = render::RenderSettings::for_scene(&scene);
 //! (settings.width, settings.height) = (32, 32);
-//! let out = render::render(&scene, &*bvh, &RayByRay { accel: &*bvh }, &settings, &|| {}).unwrap();
+//! let out = render::render(&scene, method.accel(), &method, &settings, &|| {}).unwrap();
 //! assert_eq!(out.image.pixels.len(), 32 * 32);
 //! assert!(out.stats.primary_hits > 0);
 //! ```
@@ -36,8 +39,10 @@ pub mod bench;
 pub mod geometry;
 pub mod hits;
 pub mod math;
+pub mod method;
 pub mod random;
 pub mod render;
+pub mod sampling;
 pub mod scene;
 pub mod stats;
 pub mod visibility;

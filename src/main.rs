@@ -2,16 +2,16 @@
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use octobeam::accel::grid::MAX_CELLS;
+use octobeam::accel::grid::{GridOptions, MAX_CELLS};
 use octobeam::accel::octree::OctreeOptions;
-use octobeam::accel::{self, AccelKind, BuildOptions, InsertionOrder, Secondary};
+use octobeam::accel::{AccelKind, AccelSpec, InsertionOrder, SahOptions};
 use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::bench::{self, Bench, BenchConfig, BenchProgress, Provenance};
+use octobeam::method::{Method, MethodName, PrimaryKind};
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::generate::{Generator, DEFAULT_SEED};
 use octobeam::scene::nff::MAX_RESOLUTION;
 use octobeam::scene::{Camera, ParseOptions, Scene};
-use octobeam::visibility::{primary_of, RayByRay};
 use serde_json::json;
 use std::error::Error;
 use std::io::IsTerminal;
@@ -65,13 +65,73 @@ struct ResolutionArgs {
     height: Option<u32>,
 }
 
+/// The method: a primary stage and an accelerator for the other rays.
 #[derive(Args)]
-struct AccelArgs {
-    /// Acceleration method.
-    #[arg(long, value_enum, default_value_t = AccelKind::Brute)]
-    accel: AccelKind,
+struct MethodArgs {
+    /// How primary rays are traced: `beam` (in beams through an octree) or
+    /// `rays` (one by one through --accel) [default: beam, the fastest exact
+    /// combination measured with --accel bvh-sah; see the README].
+    #[arg(long, value_enum)]
+    primary: Option<PrimaryArg>,
+    /// The accelerator of every ray the primary stage does not trace: brute,
+    /// octree-root, octree-samet, octree-links, octree-revelles, grid,
+    /// bvh-gs or bvh-sah; or `beam`, short for --primary beam --accel
+    /// octree-links (the paper's beam method) [default: bvh-sah].
+    #[arg(long, value_name = "ACCEL", value_parser = parse_accel)]
+    accel: Option<AccelChoice>,
     #[command(flatten)]
     build: BuildArgs,
+}
+
+/// `--primary` values.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum PrimaryArg {
+    /// One by one through the accelerator.
+    Rays,
+    /// In beams through an octree.
+    Beam,
+}
+
+/// What `--accel` names: an accelerator, or the paper's beam method.
+#[derive(Clone, Copy)]
+enum AccelChoice {
+    Accel(AccelKind),
+    PaperBeam,
+}
+
+fn parse_accel(s: &str) -> Result<AccelChoice, String> {
+    match s {
+        "beam" => Ok(AccelChoice::PaperBeam),
+        _ => s.parse().map(AccelChoice::Accel).map_err(|e: String| {
+            format!("{e}; or beam (short for --primary beam --accel octree-links)")
+        }),
+    }
+}
+
+impl MethodArgs {
+    /// The method asked for, with the build options given.
+    fn method(&self) -> Result<Method, String> {
+        let name =
+            match (self.accel, self.primary) {
+                (Some(AccelChoice::PaperBeam), Some(PrimaryArg::Rays)) => return Err(
+                    "--accel beam means beams for primary rays: it cannot go with --primary rays"
+                        .into(),
+                ),
+                (Some(AccelChoice::PaperBeam), _) => MethodName::PAPER_BEAM,
+                (accel, primary) => MethodName {
+                    primary: match primary {
+                        None => MethodName::DEFAULT.primary,
+                        Some(PrimaryArg::Rays) => PrimaryKind::Rays,
+                        Some(PrimaryArg::Beam) => PrimaryKind::Beam,
+                    },
+                    accel: match accel {
+                        Some(AccelChoice::Accel(kind)) => kind,
+                        _ => MethodName::DEFAULT.accel,
+                    },
+                },
+            };
+        Ok(self.build.method(name))
+    }
 }
 
 /// Options of the accelerators' builders.
@@ -90,14 +150,14 @@ struct BuildArgs {
     #[arg(long)]
     exact_overlap: bool,
     /// Octree and grid: test each object at most once per ray.
-    #[arg(long, value_name = "on|off", default_value = if accel::DEFAULT_MAILBOX { "on" } else { "off" },
+    #[arg(long, value_name = "on|off", default_value = if OctreeOptions::default().mailbox { "on" } else { "off" },
           value_parser = parse_on_off, action = clap::ArgAction::Set)]
     mailbox: bool,
     /// Grid: cells per axis, N or NxMxK (default: about --grid-lambda cells per object).
     #[arg(long, value_name = "N|NxMxK", value_parser = parse_grid_resolution)]
     grid_res: Option<[u32; 3]>,
     /// Grid: cells per object when --grid-res is not given.
-    #[arg(long, default_value_t = accel::grid::DEFAULT_LAMBDA, value_parser = parse_lambda)]
+    #[arg(long, default_value_t = GridOptions::default().lambda, value_parser = parse_lambda)]
     grid_lambda: f64,
     /// Order in which bvh-gs inserts the objects.
     #[arg(long, value_enum, default_value_t = OrderArg::Shuffled)]
@@ -106,22 +166,29 @@ struct BuildArgs {
     #[arg(long, default_value_t = 1)]
     shuffle_seed: u64,
     /// Bins per axis of the bvh-sah build.
-    #[arg(long, default_value_t = BuildOptions::default().sah_bins, value_parser = clap::value_parser!(u32).range(2..=32))]
+    #[arg(long, default_value_t = SahOptions::default().bins, value_parser = clap::value_parser!(u32).range(2..=32))]
     sah_bins: u32,
     /// Beam: below this many unfinished samples a beam hands its rays over
     /// to ray-by-ray tracing.
     #[arg(long, default_value_t = BeamOptions::default().threshold)]
     beam_threshold: usize,
-    /// Beam: how beams find the neighbour across a face.
-    #[arg(long, value_enum, default_value_t = BeamOptions::default().neighbours)]
+    /// Beam: how beams, and the rays they hand over, find the neighbour
+    /// across a face: links, samet or root.
+    #[arg(long, value_name = "links|samet|root", default_value = BeamOptions::default().neighbours.name(),
+          value_parser = parse_neighbours)]
     beam_neighbours: BeamNeighbours,
     /// Beam: beams cross the largest octree nodes holding at most this many
     /// distinct objects (the octree's own leaves when at most --max-objects).
     #[arg(long, default_value_t = BeamOptions::default().cell_objects)]
     beam_cell_objects: usize,
-    /// Beam: the ray-by-ray octree method for secondary and handed-over rays.
-    #[arg(long, value_enum, default_value_t = BuildOptions::default().secondary)]
-    secondary: Secondary,
+}
+
+fn parse_neighbours(s: &str) -> Result<BeamNeighbours, String> {
+    BeamNeighbours::all()
+        .iter()
+        .copied()
+        .find(|n| n.name() == s)
+        .ok_or_else(|| format!("expected links, samet or root, found '{s}'"))
 }
 
 /// `--insertion-order` values.
@@ -134,33 +201,54 @@ enum OrderArg {
 }
 
 impl BuildArgs {
-    fn options(&self) -> BuildOptions {
-        let insertion_order = match self.insertion_order {
-            OrderArg::File => InsertionOrder::File,
-            OrderArg::Shuffled => InsertionOrder::Shuffled {
-                seed: self.shuffle_seed,
-            },
-        };
-        BuildOptions {
-            octree: OctreeOptions {
-                max_objects: self
-                    .max_objects
-                    .unwrap_or(OctreeOptions::default().max_objects),
-                max_depth: self.octree_max_depth,
-                exact_overlap: self.exact_overlap,
-            },
+    fn octree(&self) -> OctreeOptions {
+        OctreeOptions {
+            max_objects: self
+                .max_objects
+                .unwrap_or(OctreeOptions::default().max_objects),
+            max_depth: self.octree_max_depth,
+            exact_overlap: self.exact_overlap,
             mailbox: self.mailbox,
-            grid_resolution: self.grid_res,
-            grid_lambda: self.grid_lambda,
-            insertion_order,
-            sah_bins: self.sah_bins,
-            beam: BeamOptions {
-                threshold: self.beam_threshold,
+        }
+    }
+
+    /// The accelerator `kind` with the options given for it.
+    fn accel(&self, kind: AccelKind) -> AccelSpec {
+        let octree = self.octree();
+        match kind {
+            AccelKind::Brute => AccelSpec::Brute,
+            AccelKind::OctreeRoot => AccelSpec::OctreeRoot(octree),
+            AccelKind::OctreeSamet => AccelSpec::OctreeSamet(octree),
+            AccelKind::OctreeLinks => AccelSpec::OctreeLinks(octree),
+            AccelKind::OctreeRevelles => AccelSpec::OctreeRevelles(octree),
+            AccelKind::Grid => AccelSpec::Grid(GridOptions {
+                resolution: self.grid_res,
+                lambda: self.grid_lambda,
+                mailbox: self.mailbox,
+            }),
+            AccelKind::BvhGs => AccelSpec::BvhGs(match self.insertion_order {
+                OrderArg::File => InsertionOrder::File,
+                OrderArg::Shuffled => InsertionOrder::Shuffled {
+                    seed: self.shuffle_seed,
+                },
+            }),
+            AccelKind::BvhSah => AccelSpec::BvhSah(SahOptions {
+                bins: self.sah_bins,
+            }),
+        }
+    }
+
+    /// The method `name` with the options given for its parts.
+    fn method(&self, name: MethodName) -> Method {
+        Method {
+            accel: self.accel(name.accel),
+            beam: (name.primary == PrimaryKind::Beam).then(|| BeamOptions {
+                octree: self.octree(),
                 neighbours: self.beam_neighbours,
+                threshold: self.beam_threshold,
                 cell_objects: self.beam_cell_objects,
                 ..BeamOptions::default()
-            },
-            secondary: self.secondary,
+            }),
         }
     }
 }
@@ -211,7 +299,7 @@ struct RenderArgs {
     #[command(flatten)]
     resolution: ResolutionArgs,
     #[command(flatten)]
-    accel: AccelArgs,
+    method: MethodArgs,
     /// Samples per pixel, a square number k*k on a regular sub-lattice.
     #[arg(long, default_value_t = 1, value_parser = parse_spp)]
     spp: u32,
@@ -252,7 +340,7 @@ struct HitsArgs {
     #[command(flatten)]
     resolution: ResolutionArgs,
     #[command(flatten)]
-    accel: AccelArgs,
+    method: MethodArgs,
     /// Print only the number of rays that hit.
     #[arg(long)]
     summary: bool,
@@ -266,7 +354,7 @@ struct StatsArgs {
     /// (teapot-6 for scenes/teapot-6.nff).
     scene: PathBuf,
     #[command(flatten)]
-    accel: AccelArgs,
+    method: MethodArgs,
     #[command(flatten)]
     scene_args: SceneArgs,
 }
@@ -300,10 +388,16 @@ struct BenchArgs {
     /// [default: paper-random,paper-cluster].
     #[arg(long, value_delimiter = ',', value_name = "SCENE,...")]
     scenes: Option<Vec<String>>,
-    /// Methods, comma-separated [default: all; with --quick the paper's
-    /// four: bvh-gs, octree-samet, octree-links, beam].
-    #[arg(long, value_enum, value_delimiter = ',', value_name = "METHOD,...")]
-    accels: Option<Vec<AccelKind>>,
+    /// Methods, comma-separated: an accelerator's name for every ray through
+    /// it (brute, octree-root, octree-samet, octree-links, octree-revelles,
+    /// grid, bvh-gs, bvh-sah), beam+ACCEL for primary rays in beams and the
+    /// rest through ACCEL, or beam for the paper's beam method
+    /// (beam+octree-links) [default: every accelerator, beam and the default
+    /// method beam+bvh-sah; with --quick the paper's four: bvh-gs,
+    /// octree-samet, octree-links, beam].
+    #[arg(long, alias = "accels", value_delimiter = ',', value_name = "METHOD,...",
+          value_parser = parse_method)]
+    methods: Option<Vec<MethodName>>,
     /// Resolutions, comma-separated [default: the paper's 320x200,
     /// 640x480, 800x600, 1024x768, 1280x1024; with --quick the first two].
     #[arg(long, value_delimiter = ',', value_name = "WxH,...", value_parser = parse_resolution)]
@@ -343,6 +437,10 @@ struct BenchArgs {
     build: BuildArgs,
     #[command(flatten)]
     scene_args: SceneArgs,
+}
+
+fn parse_method(s: &str) -> Result<MethodName, String> {
+    s.parse()
 }
 
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
@@ -487,15 +585,15 @@ fn run_render(args: RenderArgs) -> CliResult {
         max_depth: args.max_depth,
         tile_pixels: args.tile,
         show: args.show,
+        time_phases: args.stats,
     };
     let grid = settings.sample_grid(&scene)?;
+    let method = args.method.method()?;
     let pool = thread_pool(args.threads)?;
     let (output, build_seconds, structure) = pool
         .install(|| -> Result<_, Box<dyn Error + Send + Sync>> {
             let start = Instant::now();
-            let mut options = args.accel.build.options();
-            options.beam.time_phases = args.stats;
-            let accel = accel::build(args.accel.accel, &scene, &options);
+            let built = method.build(&scene.objects);
             let build_seconds = start.elapsed().as_secs_f64();
             let tiles = grid.tiles(settings.tile_pixels).len() as u64;
             let progress = Progress::new(
@@ -503,12 +601,11 @@ fn run_render(args: RenderArgs) -> CliResult {
                 "{msg} [{bar:40}] {pos}/{len} tiles, {eta} left",
                 "rendering",
             );
-            let ray_by_ray = RayByRay { accel: &*accel };
-            let primary = primary_of(&*accel, &ray_by_ray);
-            let output =
-                render::render(&scene, &*accel, primary, &settings, &|| progress.advance(1))?;
+            let output = render::render(&scene, built.accel(), &built, &settings, &|| {
+                progress.advance(1)
+            })?;
             progress.bar.finish_and_clear();
-            Ok((output, build_seconds, accel.structure()))
+            Ok((output, build_seconds, built.structure()))
         })
         .map_err(|e| e as Box<dyn Error>)?;
     let start = Instant::now();
@@ -518,7 +615,9 @@ fn run_render(args: RenderArgs) -> CliResult {
         let s = &output.stats;
         let report = json!({
             "scene": args.scene.as_ref().map_or("<default scene>".to_string(), |p| p.display().to_string()),
-            "accel": args.accel.accel.name(),
+            "method": method.name().to_string(),
+            "primary": method.name().primary.name(),
+            "accel": method.name().accel.name(),
             "width": width,
             "height": height,
             "spp": args.spp,
@@ -553,10 +652,9 @@ fn run_hits(args: HitsArgs) -> CliResult {
     let scene = load_scene(Some(&args.scene), &args.scene_args)?;
     let (width, height) = resolution(&scene, &args.resolution);
     let camera = Camera::new(&scene.view, width, height)?;
-    let grid = render::sampling::SampleGrid::new(camera, 1, None);
-    let accel = accel::build(args.accel.accel, &scene, &args.accel.build.options());
-    let ray_by_ray = RayByRay { accel: &*accel };
-    let hits = octobeam::hits::pixel_hits(&grid, primary_of(&*accel, &ray_by_ray));
+    let grid = octobeam::sampling::SampleGrid::new(camera, 1, None);
+    let method = args.method.method()?.build(&scene.objects);
+    let hits = octobeam::hits::pixel_hits(&grid, &method);
     if args.summary {
         print_line(&hits.iter().filter(|h| h.is_some()).count().to_string())?;
     }
@@ -598,12 +696,18 @@ fn run_info(args: InfoArgs) -> CliResult {
 
 fn run_stats(args: StatsArgs) -> CliResult {
     let scene = load_scene(Some(&args.scene), &args.scene_args)?;
+    let method = args.method.method()?;
     let start = Instant::now();
-    let accel = accel::build(args.accel.accel, &scene, &args.accel.build.options());
+    let built = method.build(&scene.objects);
     let build_seconds = start.elapsed().as_secs_f64();
-    let mut report = accel.structure();
+    if let Some(beam) = built.beam() {
+        // The camera view beams use, made here so that its memory counts.
+        beam.view_for(&Camera::from_view(&scene.view)?);
+    }
+    let mut report = built.structure();
     if let Some(map) = report.as_object_mut() {
-        map.insert("accel".into(), json!(args.accel.accel.name()));
+        map.insert("primary".into(), json!(method.name().primary.name()));
+        map.insert("accel".into(), json!(method.name().accel.name()));
         map.insert("build_seconds".into(), json!(build_seconds));
     }
     print_json(&report)
@@ -627,8 +731,14 @@ fn run_bench(args: BenchArgs) -> CliResult {
     if let Some(scenes) = args.scenes {
         config.scenes = scenes;
     }
-    if let Some(accels) = args.accels {
-        config.accels = accels;
+    if let Some(methods) = &args.methods {
+        config.methods = methods.iter().map(|&m| args.build.method(m)).collect();
+    } else {
+        config.methods = config
+            .methods
+            .iter()
+            .map(|m| args.build.method(m.name()))
+            .collect();
     }
     if let Some(resolutions) = args.resolutions {
         config.resolutions = resolutions;
@@ -644,8 +754,7 @@ fn run_bench(args: BenchArgs) -> CliResult {
     config.brute_limit = args.brute_limit;
     config.max_depth = args.max_depth;
     config.tile_pixels = args.tile;
-    config.build = args.build.options();
-    config.max_objects = args.build.max_objects;
+    config.paper_octree_rule = args.build.max_objects.is_none();
     config.parse = args.scene_args.parse_options();
     config.provenance = Provenance {
         command: command_line(),
@@ -687,7 +796,7 @@ fn run_bench(args: BenchArgs) -> CliResult {
             if let bench::Outcome::Skipped(reason) = &row.outcome {
                 eprintln!(
                     "skipped {} on {} at {}x{}: {reason}",
-                    row.accel, row.scene, row.width, row.height
+                    row.method, row.scene, row.width, row.height
                 );
             }
         }

@@ -42,19 +42,22 @@ impl AddAssign for RayCounters {
     }
 }
 
-/// What the beam tracer did (`beam-design.md`, "What to count").
+/// What the beam tracer did (`docs/design/beam-tracer.md`, "What is counted").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct BeamCounters {
-    /// Beams created: initial beams and every beam entering a leaf.
+    /// Beams created: initial beams and every beam entering a cell.
     pub beams_created: u64,
     /// Beams split by smaller neighbours across a face (one per extra piece).
     pub splits: u64,
-    /// Leaves entered by beams.
+    /// Beam cells entered by beams (the octree's leaves when the cells are
+    /// its leaves).
     pub leaves_visited: u64,
-    /// Samples found by scan-line enumeration or list filtering in occupied leaves.
+    /// Samples found by scan-line enumeration of beams that carried all
+    /// their samples implicitly.
     pub samples_enumerated: u64,
-    /// Sample visits skipped because another beam had already tested that
-    /// sample against the same leaf (the conservative band at shared edges).
+    /// Sample tests skipped because another visit to the same cell had
+    /// already tested that sample against its objects (a sample near a
+    /// shared edge rides in two beams).
     pub samples_tested_again: u64,
     /// Rays handed to individual ray-by-ray tracing below the threshold.
     pub rays_handed_off: u64,
@@ -134,9 +137,21 @@ pub struct TraceStats {
     pub shadow_blocked: u64,
     /// The beam tracer's own counters (zero for ray-by-ray primary visibility).
     pub beam: BeamCounters,
+    /// Whether the stages time their phases into these counters (the beam
+    /// tracer's `*_nanos`): a setting of the statistics, not a count.
+    #[serde(skip)]
+    pub time_phases: bool,
 }
 
 impl TraceStats {
+    /// Zero counters, with the phases timed or not.
+    pub fn new(time_phases: bool) -> TraceStats {
+        TraceStats {
+            time_phases,
+            ..TraceStats::default()
+        }
+    }
+
     pub fn counters(&mut self, kind: RayKind) -> &mut RayCounters {
         match kind {
             RayKind::Primary => &mut self.primary,
@@ -164,5 +179,6 @@ impl AddAssign for TraceStats {
         self.primary_hits += o.primary_hits;
         self.shadow_blocked += o.shadow_blocked;
         self.beam += o.beam;
+        self.time_phases |= o.time_phases;
     }
 }

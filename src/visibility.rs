@@ -2,12 +2,14 @@
 //! produces each sample's first hit, which shading then consumes.
 //!
 //! Ray-by-ray methods answer it through [`RayByRay`], one
-//! [`Accelerator::intersect`] per sample; the beam tracer answers the same
-//! question for the whole tile at once. Invariant: for each sample, the hit
+//! [`Accelerator::intersect`] per sample; the beam tracer
+//! (`crate::beam`) answers the same question for the whole tile at once.
+//! A method ([`crate::method`]) pairs one of these with an accelerator for
+//! every other ray. Invariant: for each sample, the hit
 //! equals `accel.intersect(grid.ray(a, b))` of brute force.
 
 use crate::accel::{Accelerator, Hit};
-use crate::render::sampling::{SampleGrid, Tile};
+use crate::sampling::{SampleGrid, Tile};
 use crate::stats::TraceStats;
 
 /// What finding one sample's first hit cost, for `--show` pictures.
@@ -35,14 +37,6 @@ pub trait PrimaryVisibility: Sync {
         stats: &mut TraceStats,
         traces: Option<&mut [SampleTrace]>,
     );
-}
-
-/// The primary stage of a method: its own (beams) or ray by ray through it.
-pub fn primary_of<'a>(
-    accel: &'a dyn Accelerator,
-    ray_by_ray: &'a RayByRay<'a>,
-) -> &'a dyn PrimaryVisibility {
-    accel.primary_visibility().unwrap_or(ray_by_ray)
 }
 
 /// Primary visibility one ray at a time through an accelerator.

@@ -5,7 +5,7 @@
 //! `d`, a ray hits the sphere iff the angle between the ray and the
 //! eye→centre direction is at most `alpha = asin(r / d)`. The test computes,
 //! for every pixel centre, the ray direction with the camera formula of
-//! `nff.md` (re-implemented here, independently of `octobeam::scene::Camera`)
+//! `docs/design/nff-and-camera.md` (re-implemented here, independently of `octobeam::scene::Camera`)
 //! and applies that condition; the renderer's first-hit pass
 //! ([`octobeam::hits::pixel_hits`], brute force) must agree pixel by pixel.
 //! Pixels whose centre ray is within `1e-12` (in cosine) of the silhouette
@@ -23,9 +23,9 @@
 //! (the counts here, 4 000 to 18 000 pixels, come within 0.1 %), while
 //! using `r / d` for `tan(alpha)` would be off by 1.6 to 33 %.
 
-use octobeam::accel::{self, AccelKind, BuildOptions};
+use octobeam::accel::AccelSpec;
 use octobeam::math::Vec3;
-use octobeam::render::sampling::SampleGrid;
+use octobeam::sampling::SampleGrid;
 use octobeam::scene::{nff, Camera, ParseOptions};
 use octobeam::visibility::RayByRay;
 
@@ -39,7 +39,7 @@ struct View {
     height: u32,
 }
 
-/// The `nff.md` camera, re-implemented: unit directions of pixel centres.
+/// The camera of `docs/design/nff-and-camera.md`, re-implemented: unit directions of pixel centres.
 struct Lattice {
     d: Vec3,
     r: Vec3,
@@ -93,7 +93,7 @@ fn check_lone_sphere(view: &View, centre: Vec3, radius: f64, what: &str) -> usiz
         radius
     );
     let scene = nff::parse(text.as_bytes(), what, &ParseOptions::default()).unwrap();
-    let brute = accel::build(AccelKind::Brute, &scene, &BuildOptions::default());
+    let brute = AccelSpec::Brute.build(&scene.objects);
     let camera = Camera::from_view(&scene.view).unwrap();
     let grid = SampleGrid::new(camera, 1, None);
     let hits = octobeam::hits::pixel_hits(&grid, &RayByRay { accel: &*brute });
@@ -236,7 +236,7 @@ fn sphere_partly_outside_the_image() {
         nff_vec(centre)
     );
     let scene = nff::parse(text.as_bytes(), "edge", &ParseOptions::default()).unwrap();
-    let brute = accel::build(AccelKind::Brute, &scene, &BuildOptions::default());
+    let brute = AccelSpec::Brute.build(&scene.objects);
     let grid = SampleGrid::new(Camera::from_view(&scene.view).unwrap(), 1, None);
     let hits = octobeam::hits::pixel_hits(&grid, &RayByRay { accel: &*brute });
     let cos_alpha = (1.5f64 / 8.0).asin().cos();

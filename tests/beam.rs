@@ -6,19 +6,20 @@
 //! thresholds 0, 1 and huge, and one or several threads.
 
 use octobeam::accel::octree::{Octree, OctreeOptions};
-use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Hit, Secondary};
+use octobeam::accel::{AccelKind, AccelSpec, Hit};
 use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::hits::pixel_hits;
 use octobeam::math::Vec3;
+use octobeam::method::{Composed, Method, MethodName};
 use octobeam::random::SplitMix64;
-use octobeam::render::sampling::SampleGrid;
-use octobeam::scene::generate::Generator;
-use octobeam::scene::{nff, Camera, ParseOptions, Scene, View};
-use octobeam::visibility::{PrimaryVisibility, RayByRay};
+use octobeam::sampling::SampleGrid;
+use octobeam::scene::generate::{random_scene, Generator};
+use octobeam::scene::{Camera, Scene, View};
+use octobeam::visibility::RayByRay;
 use proptest::prelude::*;
 
 mod common;
-use common::{load_spd, SPD_SCENES};
+use common::{assert_primary_exact, load_spd, SPD_SCENES};
 
 #[derive(Clone)]
 struct Case {
@@ -44,31 +45,21 @@ fn grid(view: &View, case: &Case) -> SampleGrid {
 }
 
 fn bits(hits: &[Option<Hit>]) -> Vec<Option<(u32, u64)>> {
-    hits.iter()
-        .map(|h| h.map(|h| (h.object, h.t.to_bits())))
-        .collect()
+    hits.iter().map(|&h| common::bits(h)).collect()
 }
 
-/// The beam method as `--accel beam` builds it.
-fn beam_method<'s>(
-    scene: &'s Scene,
-    octree: OctreeOptions,
+/// Beams with `beam`'s options on an octree of `tree`'s, and `accel` for
+/// the other rays.
+fn beam_method(
+    scene: &Scene,
+    tree: OctreeOptions,
     beam: BeamOptions,
-    secondary: Secondary,
-) -> Box<dyn Accelerator + 's> {
-    let options = BuildOptions {
-        octree,
-        beam,
-        secondary,
-        ..BuildOptions::default()
-    };
-    accel::build(AccelKind::Beam, scene, &options)
-}
-
-fn primary(method: &dyn Accelerator) -> &dyn PrimaryVisibility {
-    method
-        .primary_visibility()
-        .expect("the beam method has its own primary stage")
+    accel: AccelKind,
+) -> Composed<'_> {
+    let mut method = Method::of(MethodName::beam(accel));
+    method.beam = Some(beam);
+    method.set_octree(|o| *o = tree);
+    method.build(&scene.objects)
 }
 
 /// Asserts the beam tracer's first hits equal brute force's for `view`.
@@ -80,26 +71,14 @@ fn assert_beam_exact(
     beam: BeamOptions,
     what: &str,
 ) {
-    let brute = accel::build(AccelKind::Brute, scene, &Default::default());
     let g = grid(view, case);
-    let expected = bits(&pixel_hits(&g, &RayByRay { accel: &*brute }));
-    let secondary = [
-        Secondary::OctreeLinks,
-        Secondary::OctreeSamet,
-        Secondary::OctreeRoot,
+    let accel = [
+        AccelKind::OctreeLinks,
+        AccelKind::BvhSah,
+        AccelKind::OctreeSamet,
     ][beam.threshold % 3];
-    let tracer = beam_method(scene, tree_options, beam, secondary);
-    let got = bits(&pixel_hits(&g, primary(&*tracer)));
-    let w = g.lattice_width() as usize;
-    for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
-        assert_eq!(
-            g,
-            e,
-            "{what}: sample ({}, {}) beam {g:?} brute {e:?}",
-            i % w,
-            i / w
-        );
-    }
+    let method = beam_method(scene, tree_options, beam, accel);
+    assert_primary_exact(scene, &g, &method, [16, 7][beam.threshold % 2], what);
 }
 
 /// A build rule suited to meshes (the default is chosen by measurement elsewhere).
@@ -107,68 +86,11 @@ const TREE: OctreeOptions = OctreeOptions {
     max_objects: 8,
     max_depth: 8,
     exact_overlap: false,
+    mailbox: true,
 };
 
 fn defaults() -> (OctreeOptions, BeamOptions) {
     (TREE, BeamOptions::default())
-}
-
-/// Random spheres, quads, triangles and cones, some centred on the planes
-/// x, y, z = 0, with exact duplicates and axis-aligned squares among them.
-fn random_scene(seed: u64, n: usize) -> Scene {
-    let mut rng = SplitMix64(seed);
-    let mut text = String::from(
-        "v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 16 16\nl 5 -5 10\n",
-    );
-    let p = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
-    let mut previous = String::new();
-    for i in 0..n {
-        let mut c = rng.in_cube(4.0);
-        if i % 5 == 0 {
-            c = c.with_axis(i % 3, 0.0);
-        }
-        let size = rng.range(0.1, 1.2);
-        let object = match i % 7 {
-            // Exact duplicates and axis-aligned squares: ties in `t` between
-            // objects, and hits exactly on box faces.
-            6 if !previous.is_empty() => previous.clone(),
-            5 => {
-                let (x, y, z) = (c.x, c.y, (c.z * 2.0).round() / 2.0);
-                format!(
-                    "p 4\n{x} {y} {z}\n{} {y} {z}\n{} {} {z}\n{x} {} {z}\n",
-                    x + size,
-                    x + size,
-                    y + size,
-                    y + size
-                )
-            }
-            k if k % 4 == 0 => format!("s {} {size}\n", p(c)),
-            k if k % 4 == 1 => {
-                let (a, b) = (rng.in_cube(size), rng.in_cube(size));
-                format!(
-                    "p 4\n{}\n{}\n{}\n{}\n",
-                    p(c),
-                    p(c + a),
-                    p(c + a + b),
-                    p(c + b)
-                )
-            }
-            k if k % 4 == 2 => {
-                let (a, b) = (rng.in_cube(size), rng.in_cube(size));
-                format!("p 3\n{}\n{}\n{}\n", p(c), p(c + a), p(c + b))
-            }
-            _ => format!(
-                "c {} {} {} {}\n",
-                p(c),
-                size * 0.3,
-                p(c + rng.in_cube(size * 2.0)),
-                size * 0.1
-            ),
-        };
-        text += &object;
-        previous = object;
-    }
-    nff::parse(text.as_bytes(), "<random>", &ParseOptions { lenient: true }).unwrap()
 }
 
 fn view(from: Vec3, at: Vec3, up: Vec3, angle: f64) -> View {
@@ -195,13 +117,13 @@ proptest! {
         let from = if eye_inside { rng.in_cube(3.0) } else { rng.in_cube(3.0).normalize() * 14.0 };
         let v = view(from, rng.in_cube(2.0), rng.in_cube(1.0) + Vec3::new(0.0, 0.0, 0.01), angle);
         prop_assume!(Camera::from_view(&v).is_ok());
-        let tree = OctreeOptions { max_objects, max_depth: 8, exact_overlap: seed % 3 == 0 };
+        let tree = OctreeOptions { max_objects, max_depth: 8, exact_overlap: seed % 3 == 0, mailbox: seed % 5 != 0 };
         let beam = BeamOptions {
+            octree: tree,
             threshold,
-            neighbours: if seed % 2 == 0 { BeamNeighbours::Samet } else { BeamNeighbours::Links },
+            neighbours: BeamNeighbours::all()[(seed % 3) as usize],
             cell_objects,
-            mask_below_cells: [0.0, 16.0, 1e9][(seed % 3) as usize],
-            time_phases: seed % 2 == 1,
+            mask_below_cells: [0.0, 16.0, 1e9][(seed / 3 % 3) as usize],
         };
         assert_beam_exact(&scene, &v, &SMALL, tree, beam, &format!("seed {seed}"));
     }
@@ -291,7 +213,7 @@ fn wide_and_narrow_angles() {
 fn thresholds_zero_one_and_huge_and_neighbour_finders() {
     let scene = load_spd("teapot-6");
     for threshold in [0, 1, 8, 1_000_000] {
-        for neighbours in [BeamNeighbours::Samet, BeamNeighbours::Links] {
+        for &neighbours in BeamNeighbours::all() {
             let beam = BeamOptions {
                 threshold,
                 neighbours,
@@ -379,8 +301,8 @@ fn every_spd_scene_at_several_resolutions_and_sampling_patterns() {
 #[test]
 fn same_hits_for_any_thread_count() {
     let scene = load_spd("balls-4");
-    let brute = accel::build(AccelKind::Brute, &scene, &Default::default());
-    let tracer = beam_method(&scene, TREE, BeamOptions::default(), Secondary::OctreeLinks);
+    let brute = AccelSpec::Brute.build(&scene.objects);
+    let tracer = beam_method(&scene, TREE, BeamOptions::default(), AccelKind::BvhSah);
     let case = Case {
         width: 48,
         height: 40,
@@ -395,7 +317,7 @@ fn same_hits_for_any_thread_count() {
                 .num_threads(n)
                 .build()
                 .unwrap();
-            bits(&pool.install(|| pixel_hits(&g, primary(&*tracer))))
+            bits(&pool.install(|| pixel_hits(&g, &tracer)))
         })
         .collect();
     assert!(

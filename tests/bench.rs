@@ -157,7 +157,7 @@ fn quick_writes_every_cell_table_and_plot() {
                     .iter()
                     .filter(|r| {
                         r["scene"] == scene
-                            && r["accel"] == method
+                            && r["method"] == method
                             && r["width"] == w
                             && r["height"] == h
                     })
@@ -185,7 +185,7 @@ fn quick_writes_every_cell_table_and_plot() {
         let rays = number(row, "width") * number(row, "height");
         assert_eq!(number(row, "primary_rays"), rays);
         assert!(row["command"].contains("bench"), "{row:?}");
-        if row["accel"] == "beam" {
+        if row["primary"] == "beam" {
             assert!(number(row, "beams_per_ray") > 0.0);
         } else {
             assert!(row["share_enumeration"].is_empty());
@@ -265,8 +265,8 @@ fn primary_only_with_spd_scene_skips_and_is_deterministic() {
     let args = [
         "--scenes",
         "teapot-6,paper-cluster:7",
-        "--accels",
-        "brute,octree-links,beam",
+        "--methods",
+        "brute,octree-links,beam+bvh-sah",
         "--resolutions",
         "48x32",
         "--spp",
@@ -286,9 +286,12 @@ fn primary_only_with_spd_scene_skips_and_is_deterministic() {
 
     let rows = csv_rows(&read(&first.join("results.csv")));
     assert_eq!(rows.len(), 2 * 2 * 3);
+    assert!(rows
+        .iter()
+        .any(|r| r["method"] == "beam+bvh-sah" && r["primary"] == "beam"));
     for row in &rows {
         assert!(row["shading_s_median"].is_empty(), "no shading: {row:?}");
-        let brute = row["accel"] == "brute";
+        let brute = row["method"] == "brute";
         // teapot-6: 2292 objects x 1536 rays; paper-cluster: 65 x 1536 or 65 x 6144.
         let skipped = brute && (row["scene"] == "teapot-6" || row["spp"] == "4");
         assert_eq!(

@@ -159,7 +159,10 @@ fn render_stats_prints_json() {
     assert!(number("/rays/reflected") > 0.0);
     assert!(number("/rays/refracted") > 0.0);
     assert!(number("/intersection_tests") > 0.0);
-    assert_eq!(report["accel"], "brute");
+    // The default method: beams for primary rays, the SAH BVH for the rest.
+    assert_eq!(report["method"], "beam+bvh-sah");
+    assert_eq!(report["primary"], "beam");
+    assert_eq!(report["accel"], "bvh-sah");
     assert!(png.exists());
 }
 
@@ -243,6 +246,17 @@ fn missing_file_and_bad_arguments_fail_cleanly() {
         &octobeam(&["render", "-o", s(&png), "--accel", "no-such-method"]),
         "unknown accelerator",
     );
+    let out = octobeam(&[
+        "render",
+        "-o",
+        s(&png),
+        "--accel",
+        "beam",
+        "--primary",
+        "rays",
+    ]);
+    failed(&out, "--accel beam with --primary rays");
+    assert!(stderr(&out).contains("--primary rays"), "{}", stderr(&out));
     failed(
         &octobeam(&["render", "-o", s(&png), "--threads", "0"]),
         "--threads 0",
@@ -384,9 +398,39 @@ fn info_prints_json_counts() {
 #[test]
 fn stats_prints_the_structure_report() {
     let report = json(&octobeam(&["stats", "scenes/balls-4.nff"]), "stats");
-    assert_eq!(report["accel"], "brute");
+    assert_eq!(report["method"], "beam+bvh-sah");
+    assert_eq!(report["accel"], "bvh-sah");
     assert_eq!(report["objects"], 7382);
     assert!(report["build_seconds"].as_f64().is_some());
+    // All the memory of the method: the BVH, the beams' octree and links,
+    // its cells and the camera's view of the objects.
+    let beam = &report["beam"];
+    let bytes = |r: &serde_json::Value, key: &str| {
+        r[key].as_u64().unwrap_or_else(|| panic!("{key} in {r}"))
+    };
+    assert!(bytes(beam, "link_bytes") > 0 && bytes(beam, "cell_bytes") > 0);
+    assert!(bytes(beam, "camera_view_bytes") > 0);
+    assert_eq!(report["accel_is_beam_walk"], false);
+    assert_eq!(
+        bytes(&report, "bytes"),
+        bytes(beam, "bytes") + bytes(&report, "accel_bytes")
+    );
+
+    // The paper's beam method: one octree and one set of links serve both.
+    let report = json(
+        &octobeam(&["stats", "balls-4", "--accel", "beam"]),
+        "stats beam",
+    );
+    assert_eq!(report["method"], "beam");
+    assert_eq!(report["accel_is_beam_walk"], true);
+    assert_eq!(bytes(&report, "bytes"), bytes(&report["beam"], "bytes"));
+
+    let report = json(
+        &octobeam(&["stats", "balls-4", "--primary", "rays", "--accel", "brute"]),
+        "stats brute",
+    );
+    assert_eq!(report["method"], "brute");
+    assert!(report.get("beam").is_none());
 }
 
 #[test]

@@ -9,27 +9,29 @@
 //! tile and are summed in the same order, and tiles are gathered in tile
 //! order; counters are integers.
 
-use octobeam::accel::{self, AccelKind, BuildOptions};
+use octobeam::accel::AccelKind;
+use octobeam::method::{Method, MethodName};
 use octobeam::render::{self, RenderOutput, RenderSettings};
-use octobeam::scene::{ParseOptions, Scene};
+use octobeam::scene::Scene;
 use octobeam::stats::TraceStats;
-use octobeam::visibility::RayByRay;
 
-fn render_in_pool(scene: &Scene, settings: &RenderSettings, threads: usize) -> RenderOutput {
+mod common;
+
+const BRUTE: MethodName = MethodName::rays(AccelKind::Brute);
+
+fn render_in_pool(
+    scene: &Scene,
+    settings: &RenderSettings,
+    threads: usize,
+    method: MethodName,
+) -> RenderOutput {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
-        let brute = accel::build(AccelKind::Brute, scene, &BuildOptions::default());
-        render::render(
-            scene,
-            &*brute,
-            &RayByRay { accel: &*brute },
-            settings,
-            &|| {},
-        )
-        .unwrap()
+        let method = Method::of(method).build(&scene.objects);
+        render::render(scene, method.accel(), &method, settings, &|| {}).unwrap()
     })
 }
 
@@ -68,8 +70,9 @@ fn check(scene: &Scene, what: &str, width: u32, height: u32, spp: u32, jitter: O
                 max_depth: 5,
                 tile_pixels: tile,
                 show: None,
+                time_phases: false,
             };
-            let got = fingerprint(&render_in_pool(scene, &settings, threads));
+            let got = fingerprint(&render_in_pool(scene, &settings, threads, BRUTE));
             assert_eq!(got.bits.len(), (width * height) as usize);
             match &reference {
                 None => reference = Some(got),
@@ -88,13 +91,38 @@ fn check(scene: &Scene, what: &str, width: u32, height: u32, spp: u32, jitter: O
         }
     }
     let r = reference.unwrap();
+    // The default method: the same pixels to the bit, and its own counters
+    // the same for every thread count (its beams depend on the tiles).
+    let settings = |tile_pixels| RenderSettings {
+        width,
+        height,
+        spp,
+        jitter_seed: jitter,
+        max_depth: 5,
+        tile_pixels,
+        show: None,
+        time_phases: false,
+    };
+    let runs = [(16, 1), (16, 3), (7, 2)].map(|(tile, threads)| {
+        fingerprint(&render_in_pool(
+            scene,
+            &settings(tile),
+            threads,
+            MethodName::DEFAULT,
+        ))
+    });
+    for run in &runs {
+        assert!(
+            run.bits == r.bits,
+            "{what}, spp {spp}: the default method's pixels differ from brute force's"
+        );
+    }
+    assert!(
+        runs[0] == runs[1],
+        "{what}, spp {spp}: the default method differs between 1 and 3 threads"
+    );
     assert!(r.stats.primary_hits > 0, "{what}: nothing hit");
     assert_eq!(r.stats.primary.rays, (width * height * spp) as u64);
-}
-
-fn teapot() -> Scene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/teapot-6.nff");
-    Scene::load(&path, &ParseOptions::default()).unwrap()
 }
 
 #[test]
@@ -123,7 +151,7 @@ fn default_scene_jittered() {
 
 #[test]
 fn spd_teapot() {
-    let scene = teapot();
+    let scene = common::load_spd("teapot-6");
     check(&scene, "teapot-6", 30, 30, 1, None);
     check(&scene, "teapot-6", 21, 17, 4, Some(3));
 }
@@ -140,10 +168,11 @@ fn seeds_matter() {
         max_depth: 5,
         tile_pixels: 16,
         show: None,
+        time_phases: false,
     };
-    let regular = fingerprint(&render_in_pool(&scene, &settings(None), 2));
-    let a = fingerprint(&render_in_pool(&scene, &settings(Some(1)), 2));
-    let b = fingerprint(&render_in_pool(&scene, &settings(Some(2)), 2));
+    let regular = fingerprint(&render_in_pool(&scene, &settings(None), 2, BRUTE));
+    let a = fingerprint(&render_in_pool(&scene, &settings(Some(1)), 2, BRUTE));
+    let b = fingerprint(&render_in_pool(&scene, &settings(Some(2)), 2, BRUTE));
     assert_ne!(regular.bits, a.bits);
     assert_ne!(a.bits, b.bits);
 }

@@ -6,121 +6,105 @@
 //! One generic driver ([`assert_matches_brute`]) serves every method: each
 //! configuration in [`configs`] is checked by the same code.
 
+use octobeam::accel::grid::GridOptions;
 use octobeam::accel::octree::{Octree, OctreeOptions};
-use octobeam::accel::{self, AccelKind, Accelerator, BuildOptions, Grid, Hit, InsertionOrder};
+use octobeam::accel::{AccelKind, AccelSpec, Accelerator, Grid, Hit, InsertionOrder, SahOptions};
+use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::math::{Aabb, Ray, Vec3};
+use octobeam::method::{Method, MethodName};
 use octobeam::random::SplitMix64;
-use octobeam::render::sampling::SampleGrid;
-use octobeam::scene::generate::Generator;
+use octobeam::sampling::SampleGrid;
+use octobeam::scene::generate::{random_scene, Generator, RANDOM_SCENE_VIEW};
 use octobeam::scene::{nff, Camera, ParseOptions, Scene};
 use octobeam::stats::RayCounters;
 use proptest::prelude::*;
 
 mod common;
-use common::{load_spd, SPD_SCENES};
+use common::{assert_primary_exact, load_spd, SPD_SCENES};
 
 /// Every accelerator configuration under test, brute force excluded: each
-/// method with its defaults, and for the octree methods mailboxing toggled,
-/// exact overlap, and tiny and deep build rules; the grid at its default, a
-/// single cell and a very fine resolution.
-fn configs() -> Vec<(String, AccelKind, BuildOptions)> {
-    let base = BuildOptions::default();
-    let rule = |max_objects, max_depth, exact_overlap| BuildOptions {
-        octree: OctreeOptions {
-            max_objects,
-            max_depth,
-            exact_overlap,
-        },
-        ..BuildOptions::default()
+/// accelerator with its defaults, and for the octree methods mailboxing
+/// toggled, exact overlap, and tiny and deep build rules; the grid at its
+/// default, a single cell and a very fine resolution.
+fn configs() -> Vec<(String, AccelSpec)> {
+    let base = OctreeOptions::default();
+    let rule = |max_objects, max_depth, exact_overlap| OctreeOptions {
+        max_objects,
+        max_depth,
+        exact_overlap,
+        ..base
     };
-    let mut out: Vec<(String, AccelKind, BuildOptions)> = AccelKind::all()
+    let mut out: Vec<(String, AccelSpec)> = AccelKind::all()
         .iter()
         .filter(|&&k| k != AccelKind::Brute)
-        .map(|&k| (k.name().to_string(), k, base.clone()))
+        .map(|&k| (k.name().to_string(), AccelSpec::of(k)))
         .collect();
-    let octrees = [
-        AccelKind::OctreeRoot,
-        AccelKind::OctreeSamet,
-        AccelKind::OctreeLinks,
-        AccelKind::OctreeRevelles,
+    let octrees: [fn(OctreeOptions) -> AccelSpec; 4] = [
+        AccelSpec::OctreeRoot,
+        AccelSpec::OctreeSamet,
+        AccelSpec::OctreeLinks,
+        AccelSpec::OctreeRevelles,
     ];
-    for kind in octrees {
-        let name = kind.name();
+    for octree in octrees {
+        let name = octree(base).kind().name();
         let variants = [
             (
                 format!("mailbox {}", if base.mailbox { "off" } else { "on" }),
-                BuildOptions {
+                OctreeOptions {
                     mailbox: !base.mailbox,
-                    ..base.clone()
+                    ..base
                 },
             ),
             (
                 "exact overlap".to_string(),
-                rule(base.octree.max_objects, base.octree.max_depth, true),
+                rule(base.max_objects, base.max_depth, true),
             ),
             ("1 object, depth 3".to_string(), rule(1, 3, false)),
             ("1 object, depth 6, exact".to_string(), rule(1, 6, true)),
         ];
         for (what, options) in variants {
-            out.push((format!("{name}, {what}"), kind, options));
+            out.push((format!("{name}, {what}"), octree(options)));
         }
     }
     for (what, res) in [("1 cell", [1, 1, 1]), ("64^3 cells", [64, 64, 64])] {
-        let options = BuildOptions {
-            grid_resolution: Some(res),
-            ..base.clone()
+        let options = GridOptions {
+            resolution: Some(res),
+            ..GridOptions::default()
         };
-        out.push((format!("grid, {what}"), AccelKind::Grid, options));
+        out.push((format!("grid, {what}"), AccelSpec::Grid(options)));
     }
-    let variant = |name: &str, kind, options| (name.to_string(), kind, options);
     out.extend([
-        variant(
-            "bvh-gs, file order",
-            AccelKind::BvhGs,
-            BuildOptions {
-                insertion_order: InsertionOrder::File,
-                ..BuildOptions::default()
-            },
+        (
+            "bvh-gs, file order".into(),
+            AccelSpec::BvhGs(InsertionOrder::File),
         ),
-        variant(
-            "bvh-gs, shuffled with seed 7",
-            AccelKind::BvhGs,
-            BuildOptions {
-                insertion_order: InsertionOrder::Shuffled { seed: 7 },
-                ..BuildOptions::default()
-            },
+        (
+            "bvh-gs, shuffled with seed 7".into(),
+            AccelSpec::BvhGs(InsertionOrder::Shuffled { seed: 7 }),
         ),
-        variant(
-            "bvh-sah, 12 bins",
-            AccelKind::BvhSah,
-            BuildOptions {
-                sah_bins: 12,
-                ..BuildOptions::default()
-            },
+        (
+            "bvh-sah, 12 bins".into(),
+            AccelSpec::BvhSah(SahOptions { bins: 12 }),
         ),
-        variant(
-            "bvh-sah, 32 bins",
-            AccelKind::BvhSah,
-            BuildOptions {
-                sah_bins: 32,
-                ..BuildOptions::default()
-            },
+        (
+            "bvh-sah, 32 bins".into(),
+            AccelSpec::BvhSah(SahOptions { bins: 32 }),
         ),
     ]);
     out
 }
 
-/// The generic driver: for every configuration, every ray's closest hit and
-/// occlusion answer equal brute force's.
+/// The generic driver of the ray-by-ray queries: for every configuration,
+/// every ray's closest hit and occlusion answer equal brute force's.
 fn assert_matches_brute(scene: &Scene, rays: &[Ray], what: &str) {
-    let brute = accel::build(AccelKind::Brute, scene, &BuildOptions::default());
+    let brute = AccelSpec::Brute.build(&scene.objects);
     let mut c = RayCounters::default();
     let expected: Vec<(Option<Hit>, bool)> = rays
         .iter()
         .map(|r| (brute.intersect(r, &mut c), brute.occluded(r, &mut c)))
         .collect();
-    for (name, kind, options) in configs() {
-        let method = accel::build(kind, scene, &options);
+    for (name, spec) in configs() {
+        let method = spec.build(&scene.objects);
         check_method(&*method, rays, &expected, &format!("{what}, {name}"));
     }
 }
@@ -147,71 +131,54 @@ fn check_method(
     }
 }
 
-fn parse(text: &str) -> Scene {
-    nff::parse(text.as_bytes(), "<test>", &ParseOptions::default()).expect("test scene parses")
+/// Every registered method ([`MethodName::all`]) and the beam tracer with
+/// each neighbour finder, the accelerator then sharing its walk or not.
+fn composed_methods() -> Vec<Method> {
+    let mut methods: Vec<Method> = MethodName::all().into_iter().map(Method::of).collect();
+    for neighbours in [BeamNeighbours::Samet, BeamNeighbours::Root] {
+        for accel in [
+            AccelKind::OctreeSamet,
+            AccelKind::OctreeRoot,
+            AccelKind::OctreeLinks,
+        ] {
+            let mut method = Method::of(MethodName::beam(accel));
+            method.beam = Some(BeamOptions {
+                neighbours,
+                ..BeamOptions::default()
+            });
+            methods.push(method);
+        }
+    }
+    methods
 }
 
-const CAMERA: &str = "v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 16 16\n";
-
-/// NFF text of `n` random spheres, polygons (some concave), patches and cones,
-/// some snapped onto the planes x, y, z = 0 where octrees and grids split.
-fn random_scene(seed: u64, n: usize) -> String {
-    let mut rng = SplitMix64(seed);
-    let mut text = String::from(CAMERA);
-    text += "l 5 -5 10\n";
-    let mut previous = String::new();
-    for i in 0..n {
-        if i % 9 == 8 {
-            // An exact copy of the previous object: every hit on it ties.
-            text += &previous.clone();
-            continue;
+/// The generic driver of whole methods: for every composed method, every
+/// tile's first hits from its primary stage (beams included), and the
+/// closest hits and occlusion of `rays` through its accelerator (the beams'
+/// walk where it serves), equal brute force's.
+fn assert_methods_match_brute(scene: &Scene, grid: &SampleGrid, rays: &[Ray], what: &str) {
+    let brute = AccelSpec::Brute.build(&scene.objects);
+    let mut c = RayCounters::default();
+    let expected: Vec<(Option<Hit>, bool)> = rays
+        .iter()
+        .map(|r| (brute.intersect(r, &mut c), brute.occluded(r, &mut c)))
+        .collect();
+    for method in composed_methods() {
+        let built = method.build(&scene.objects);
+        let what = format!(
+            "{what}, {} ({:?})",
+            built.name(),
+            method.beam.map(|b| b.neighbours)
+        );
+        for tile in [16, 5] {
+            assert_primary_exact(scene, grid, &built, tile, &what);
         }
-        let before = text.len();
-        let mut centre = rng.in_cube(4.0);
-        if i % 5 == 0 {
-            centre = centre.with_axis(i % 3, 0.0);
-        }
-        let size = rng.range(0.05, 1.0);
-        let p = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
-        match i % 4 {
-            0 => text += &format!("s {} {}\n", p(centre), size),
-            1 => {
-                let (a, b) = (rng.direction() * size, rng.direction() * size);
-                text += &format!(
-                    "p 4\n{}\n{}\n{}\n{}\n",
-                    p(centre),
-                    p(centre + a),
-                    p(centre + a + b * 0.3),
-                    p(centre + b)
-                );
-            }
-            2 => {
-                let (a, b) = (rng.direction() * size, rng.direction() * size);
-                let n = a.cross(b);
-                text += &format!(
-                    "pp 3\n{} {}\n{} {}\n{} {}\n",
-                    p(centre),
-                    p(n),
-                    p(centre + a),
-                    p(n),
-                    p(centre + b),
-                    p(n)
-                );
-            }
-            _ => {
-                let apex = centre + rng.direction() * size * 2.0;
-                text += &format!(
-                    "c {} {} {} {}\n",
-                    p(centre),
-                    size * 0.5,
-                    p(apex),
-                    size * rng.unit() * 0.5
-                );
-            }
-        }
-        previous = text[before..].to_string();
+        check_method(built.accel(), rays, &expected, &what);
     }
-    text
+}
+
+fn parse(text: &str) -> Scene {
+    nff::parse(text.as_bytes(), "<test>", &ParseOptions::default()).expect("test scene parses")
 }
 
 fn random_rays(seed: u64, count: usize, half: f64) -> Vec<Ray> {
@@ -290,10 +257,27 @@ fn edge_case_rays(scene: &Scene) -> Vec<Ray> {
     rays
 }
 
-fn primary_rays(scene: &Scene, width: u32, height: u32) -> Vec<Ray> {
-    let grid = SampleGrid::new(Camera::new(&scene.view, width, height).unwrap(), 1, None);
-    (0..height)
-        .flat_map(|b| (0..width).map(move |a| (a, b)))
+/// The sample grid of `scene`'s camera at `width` x `height`, `spp`
+/// samples per pixel (jittered with `jitter`).
+fn sample_grid(
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    spp: u32,
+    jitter: Option<u64>,
+) -> SampleGrid {
+    SampleGrid::new(
+        Camera::new(&scene.view, width, height).unwrap(),
+        spp,
+        jitter,
+    )
+}
+
+/// The primary rays of every sample of `grid`.
+fn primary_rays(grid: &SampleGrid) -> Vec<Ray> {
+    let (w, h) = (grid.lattice_width(), grid.lattice_height());
+    (0..h)
+        .flat_map(|b| (0..w).map(move |a| (a, b)))
         .map(|(a, b)| grid.ray(a, b))
         .collect()
 }
@@ -303,16 +287,19 @@ proptest! {
 
     #[test]
     fn generated_scenes_and_rays(seed in any::<u64>(), n in 1usize..60) {
-        let scene = parse(&random_scene(seed, n));
+        let scene = random_scene(seed, n);
         let mut rays = random_rays(seed, 300, 6.0);
         rays.extend(edge_case_rays(&scene));
-        assert_matches_brute(&scene, &rays, &format!("random scene seed {seed}, {n} objects"));
+        let what = format!("random scene seed {seed}, {n} objects");
+        assert_matches_brute(&scene, &rays, &what);
+        let grid = sample_grid(&scene, 13, 11, [1, 4][(seed % 2) as usize], (seed % 3 == 0).then_some(seed));
+        assert_methods_match_brute(&scene, &grid, &rays[..60], &what);
     }
 }
 
 #[test]
 fn edge_cases_on_a_dense_scene() {
-    let scene = parse(&random_scene(42, 200));
+    let scene = random_scene(42, 200);
     assert_matches_brute(
         &scene,
         &edge_case_rays(&scene),
@@ -322,12 +309,16 @@ fn edge_cases_on_a_dense_scene() {
 
 #[test]
 fn one_object_and_empty_scenes() {
-    let one = parse(&format!("{CAMERA}s 0 0 0 1\n"));
+    let one = parse(&format!("{RANDOM_SCENE_VIEW}\ns 0 0 0 1\n"));
     let mut rays = edge_case_rays(&one);
     rays.extend(random_rays(1, 200, 3.0));
     assert_matches_brute(&one, &rays, "one sphere");
-    let empty = parse(CAMERA);
+    let grid = sample_grid(&one, 9, 7, 1, None);
+    assert_methods_match_brute(&one, &grid, &rays, "one sphere");
+    let empty = parse(RANDOM_SCENE_VIEW);
     assert_matches_brute(&empty, &random_rays(2, 50, 3.0), "empty scene");
+    let grid = sample_grid(&empty, 9, 7, 1, None);
+    assert_methods_match_brute(&empty, &grid, &random_rays(2, 50, 3.0), "empty scene");
 }
 
 #[test]
@@ -335,7 +326,7 @@ fn objects_straddling_and_on_split_planes() {
     // Polygons lying exactly in the planes x = 0, y = 0, z = 0 of a symmetric box,
     // and spheres centred on them.
     let text = format!(
-        "{CAMERA}s -2 -2 -2 0.5\ns 2 2 2 0.5\np 4\n0 -1 -1\n0 1 -1\n0 1 1\n0 -1 1\np 4\n-1 0 -1\n1 0 -1\n1 0 1\n-1 0 1\n\
+        "{RANDOM_SCENE_VIEW}\ns -2 -2 -2 0.5\ns 2 2 2 0.5\np 4\n0 -1 -1\n0 1 -1\n0 1 1\n0 -1 1\np 4\n-1 0 -1\n1 0 -1\n1 0 1\n-1 0 1\n\
          p 4\n-1 -1 0\n1 -1 0\n1 1 0\n-1 1 0\ns 0 0 0 0.3\ns 1 0 0 0.2\nc 0 0 -2 0.1 0 0 2 0.1\n"
     );
     let scene = parse(&text);
@@ -348,7 +339,11 @@ fn objects_straddling_and_on_split_planes() {
 fn primary_rays_of_every_spd_scene() {
     for name in SPD_SCENES {
         let scene = load_spd(name);
-        assert_matches_brute(&scene, &primary_rays(&scene, 24, 24), name);
+        let grid = sample_grid(&scene, 24, 24, 1, None);
+        let rays = primary_rays(&grid);
+        assert_matches_brute(&scene, &rays, name);
+        let grid = sample_grid(&scene, 12, 10, 4, Some(3));
+        assert_methods_match_brute(&scene, &grid, &rays, name);
     }
 }
 
@@ -356,7 +351,10 @@ fn primary_rays_of_every_spd_scene() {
 fn primary_rays_of_the_paper_scenes() {
     for generator in Generator::all() {
         let scene = generator.scene(1).expect("generated scenes parse");
-        assert_matches_brute(&scene, &primary_rays(&scene, 32, 32), generator.name());
+        let grid = sample_grid(&scene, 32, 32, 1, None);
+        let rays = primary_rays(&grid);
+        assert_matches_brute(&scene, &rays, generator.name());
+        assert_methods_match_brute(&scene, &grid, &rays, generator.name());
     }
 }
 
@@ -418,7 +416,7 @@ fn rays_along_lattice(b: &Aabb, coords: [Vec<f64>; 3]) -> Vec<Ray> {
 #[test]
 fn rays_along_the_cell_edges_of_the_actual_structures() {
     let scenes = [
-        ("random scene", parse(&random_scene(11, 120))),
+        ("random scene", random_scene(11, 120)),
         ("paper-cluster", Generator::PaperCluster.scene(1).unwrap()),
     ];
     for (name, scene) in scenes {
@@ -433,7 +431,7 @@ fn rays_along_the_cell_edges_of_the_actual_structures() {
             spread(&planes, 9)
         });
         let mut rays = rays_along_lattice(&root, coords);
-        let grid = Grid::build(&scene.objects, None, accel::grid::DEFAULT_LAMBDA, true);
+        let grid = Grid::build(&scene.objects, GridOptions::default());
         let coords: [Vec<f64>; 3] = std::array::from_fn(|axis| spread(grid.planes(axis), 7));
         rays.extend(rays_along_lattice(&root, coords));
         assert_matches_brute(&scene, &rays, &format!("{name}, rays along cell edges"));
@@ -447,7 +445,7 @@ fn rays_along_the_cell_edges_of_the_actual_structures() {
 #[test]
 fn ties_go_to_the_lower_index_across_cells() {
     let mut text = format!(
-        "{CAMERA}p 4\n0.25 0.25 0\n1.5 0.25 0\n1.5 1.5 0\n0.25 1.5 0\np 4\n-4 -4 0\n4 -4 0\n4 4 0\n-4 4 0\n"
+        "{RANDOM_SCENE_VIEW}\np 4\n0.25 0.25 0\n1.5 0.25 0\n1.5 1.5 0\n0.25 1.5 0\np 4\n-4 -4 0\n4 -4 0\n4 4 0\n-4 4 0\n"
     );
     let mut rng = SplitMix64(5);
     for _ in 0..40 {

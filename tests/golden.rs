@@ -23,11 +23,13 @@
 //! them before committing. When a comparison fails, the test writes the
 //! render to `target/tmp/golden/` for inspection.
 
-use octobeam::accel::{self, AccelKind, BuildOptions};
+use octobeam::accel::AccelSpec;
 use octobeam::render::{self, RenderSettings};
-use octobeam::scene::{ParseOptions, Scene};
+use octobeam::scene::Scene;
 use octobeam::visibility::RayByRay;
 use std::path::{Path, PathBuf};
+
+mod common;
 
 const SIDE: u32 = 64;
 /// Largest channel difference, in 1/255 steps, that is not counted.
@@ -41,7 +43,7 @@ fn golden_path(name: &str) -> PathBuf {
 
 /// Renders `scene` at `SIDE x SIDE` with brute force; 8-bit RGB.
 fn render_rgb8(scene: &Scene) -> Vec<u8> {
-    let brute = accel::build(AccelKind::Brute, scene, &BuildOptions::default());
+    let brute = AccelSpec::Brute.build(&scene.objects);
     let mut settings = RenderSettings::for_scene(scene);
     (settings.width, settings.height) = (SIDE, SIDE);
     let out = render::render(
@@ -132,19 +134,14 @@ fn check_golden(name: &str, scene: &Scene) {
     }
 }
 
-fn spd(name: &str) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.nff"));
-    Scene::load(&path, &ParseOptions::default()).unwrap_or_else(|e| panic!("{e}"))
-}
-
 #[test]
 fn balls_4() {
-    check_golden("balls-4", &spd("balls-4"));
+    check_golden("balls-4", &common::load_spd("balls-4"));
 }
 
 #[test]
 fn teapot_6() {
-    check_golden("teapot-6", &spd("teapot-6"));
+    check_golden("teapot-6", &common::load_spd("teapot-6"));
 }
 
 #[test]
@@ -156,7 +153,7 @@ fn default_scene() {
 /// beyond the tolerance.
 #[test]
 fn tolerance_catches_a_shifted_image() {
-    let rgb = render_rgb8(&spd("teapot-6"));
+    let rgb = render_rgb8(&common::load_spd("teapot-6"));
     let row = 3 * SIDE as usize;
     let shifted: Vec<u8> = rgb[row..].iter().chain(&rgb[..row]).copied().collect();
     let beyond = rgb

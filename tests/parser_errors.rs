@@ -10,7 +10,7 @@
 //! [`every_kind_has_a_test`] matches on the kinds without a wildcard, so a
 //! new kind does not compile until it has a case here.
 
-use octobeam::accel::{self, AccelKind, BuildOptions};
+use octobeam::accel::AccelSpec;
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::{nff, ParseError, ParseErrorKind, ParseOptions, Scene, DEFAULT_SCENE_NFF};
 use octobeam::visibility::RayByRay;
@@ -652,7 +652,7 @@ fn parse_never_panics(bytes: &[u8], lenient: bool) -> Option<Scene> {
 
 /// Renders a parsed scene tiny, to check that whatever parses also renders.
 fn render_tiny(scene: &Scene) {
-    let brute = accel::build(AccelKind::Brute, scene, &BuildOptions::default());
+    let brute = AccelSpec::Brute.build(&scene.objects);
     let mut settings = RenderSettings::for_scene(scene);
     (settings.width, settings.height) = (3, 2);
     let out = render::render(

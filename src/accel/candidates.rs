@@ -15,7 +15,7 @@
 //! of one ray, without atomics or globals: a small direct-mapped table of the
 //! last object ids tested ([`RecentObjects`]). Forgetting an id only costs a
 //! repeated test, which gives the same answer, so the table never changes a
-//! result. Measured (`/work/notes/issue3.md`, `bench/sweep_mailbox.py`, 512x512
+//! result. Measured (`docs/design/defaults.md`, sweep `mailbox`, 512x512
 //! primary and shadow rays): `octree-links` tests per ray drop by 47% on
 //! balls-4, 33% on teapot-6, 35% on gears-4 and 10% on paper-random, and the
 //! time by 0 to 10%; with 64 slots rather than 16 a few more tests go

@@ -7,8 +7,8 @@
 //! resolution gives about `lambda * N` cells for `N` objects: the cells are
 //! as close to cubes as the box allows (per-axis counts proportional to the
 //! box's extents, an axis too thin for one cell getting one), and
-//! `lambda` = [`DEFAULT_LAMBDA`], chosen by measurement (`/work/notes/issue3.md`,
-//! `bench/sweep_lambda_final.py`): balls-4, teapot-6, gears-4, paper-random
+//! `lambda` = [`DEFAULT_LAMBDA`], chosen by measurement (`docs/design/defaults.md`,
+//! sweep `grid-lambda` of `docs/bench/sweeps.sh`): balls-4, teapot-6, gears-4, paper-random
 //! and paper-cluster at 512x512 with primary and shadow rays, lambda in
 //! {1, 2, 4, 8, 16, 32}, the least process CPU time of seven interleaved
 //! runs over the scene's best, summed: 6.21, 5.56, 5.53, 5.72, 6.36, 7.40.
@@ -42,6 +42,28 @@ pub const DEFAULT_LAMBDA: f64 = 4.0;
 
 /// The most cells a grid may have; finer resolutions are scaled down.
 pub const MAX_CELLS: u64 = 1 << 24;
+
+/// The grid's build options.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridOptions {
+    /// Cells per axis; `None` for about `lambda` cells per object.
+    pub resolution: Option<[u32; 3]>,
+    /// Cells per object when the resolution is not given.
+    pub lambda: f64,
+    /// Test each object at most once per ray even when it sits in several
+    /// cells.
+    pub mailbox: bool,
+}
+
+impl Default for GridOptions {
+    fn default() -> GridOptions {
+        GridOptions {
+            resolution: None,
+            lambda: DEFAULT_LAMBDA,
+            mailbox: true,
+        }
+    }
+}
 
 /// A uniform grid over a scene's objects.
 pub struct Grid<'s> {
@@ -109,14 +131,15 @@ pub fn clamp_resolution(res: [u32; 3]) -> [u32; 3] {
 }
 
 impl<'s> Grid<'s> {
-    /// A grid of `resolution` cells per axis, or of about `lambda` cells per
-    /// object when `None`; `mailbox` makes each ray test an object once.
-    pub fn build(
-        objects: &'s [Primitive],
-        resolution: Option<[u32; 3]>,
-        lambda: f64,
-        mailbox: bool,
-    ) -> Grid<'s> {
+    /// A grid of `options.resolution` cells per axis, or of about
+    /// `options.lambda` cells per object when `None`; with
+    /// `options.mailbox` each ray tests an object once.
+    pub fn build(objects: &'s [Primitive], options: GridOptions) -> Grid<'s> {
+        let GridOptions {
+            resolution,
+            lambda,
+            mailbox,
+        } = options;
         let grown = GrownBounds::new(objects);
         let bounds = grown.root;
         let res = match resolution {
@@ -405,10 +428,14 @@ mod tests {
     fn cells_hold_exactly_the_overlapping_objects() {
         let objects = spheres(120);
         for res in [None, Some([1, 1, 1]), Some([7, 3, 19]), Some([40, 40, 40])] {
-            let grid = Grid::build(&objects, res, DEFAULT_LAMBDA, true);
+            let options = GridOptions {
+                resolution: res,
+                ..GridOptions::default()
+            };
+            let grid = Grid::build(&objects, options);
             grid.validate().unwrap();
         }
-        let empty = Grid::build(&[], None, DEFAULT_LAMBDA, true);
+        let empty = Grid::build(&[], GridOptions::default());
         empty.validate().unwrap();
     }
 

@@ -1,4 +1,5 @@
-//! The accelerator interface and the registry of methods by name.
+//! Ray-by-ray accelerators: the interface, the structures, and how to build
+//! one by name with its own options ([`AccelSpec`]).
 //!
 //! An accelerator answers the two queries of pbrt's aggregates: the closest
 //! hit ([`Accelerator::intersect`]) and whether anything blocks a segment
@@ -14,13 +15,13 @@ pub mod grid;
 pub mod octree;
 
 pub use brute::BruteForce;
-pub use bvh::{BvhReport, GoldsmithSalmonBvh, InsertionOrder, SahBvh};
+pub use bvh::{BvhReport, GoldsmithSalmonBvh, InsertionOrder, SahBvh, SahOptions};
 pub use grid::Grid;
 
-use crate::beam::{BeamOptions, BeamTracer, OctreeWalk};
+use crate::geometry::Primitive;
 use crate::math::Ray;
-use crate::scene::Scene;
 use crate::stats::RayCounters;
+use grid::GridOptions;
 use octree::{LeafToLeaf, NeighbourLinks, OctreeOptions, Revelles, RootDescent, SametParent};
 
 /// The first object a ray meets.
@@ -58,16 +59,10 @@ pub trait Accelerator: Send + Sync {
     fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool;
     /// The structure report of `octobeam stats`, as a JSON object.
     fn structure(&self) -> serde_json::Value;
-    /// The method's own primary-visibility stage (the beam tracer), when it
-    /// has one; otherwise primary rays go one by one through `intersect`
-    /// ([`crate::visibility::primary_of`]).
-    fn primary_visibility(&self) -> Option<&dyn crate::visibility::PrimaryVisibility> {
-        None
-    }
 }
 
-/// The acceleration methods, by the names the command line uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+/// The ray-by-ray accelerators, by the names the command line uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum AccelKind {
     /// Every ray against every object (Whitted 1980); the reference.
     Brute,
@@ -91,20 +86,6 @@ pub enum AccelKind {
     /// Binary bounding-box hierarchy by the binned surface area heuristic
     /// (Wald 2007), traversed front to back.
     BvhSah,
-    /// Primary rays in beams through the octree (the paper's "T.Haces");
-    /// other rays leaf to leaf through the same octree (`--secondary`).
-    Beam,
-}
-
-/// The ray-by-ray octree method of the beam tracer's secondary rays.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Secondary {
-    #[value(name = "octree-links")]
-    OctreeLinks,
-    #[value(name = "octree-samet")]
-    OctreeSamet,
-    #[value(name = "octree-root")]
-    OctreeRoot,
 }
 
 impl AccelKind {
@@ -118,11 +99,24 @@ impl AccelKind {
             AccelKind::Grid => "grid",
             AccelKind::BvhGs => "bvh-gs",
             AccelKind::BvhSah => "bvh-sah",
-            AccelKind::Beam => "beam",
         }
     }
 
-    /// Every method, in the order reports list them.
+    /// One line on the method, for `--help`.
+    pub fn summary(&self) -> &'static str {
+        match self {
+            AccelKind::Brute => "every ray against every object; the reference",
+            AccelKind::OctreeRoot => "octree, leaf to leaf, next leaf by descent from the root (Glassner 1984)",
+            AccelKind::OctreeSamet => "octree, leaf to leaf, Samet's neighbour finding (Samet 1989; the paper's Samet-Estándar)",
+            AccelKind::OctreeLinks => "octree, leaf to leaf, neighbour links (Endl & Sommer 1994; the paper's Samet-Net)",
+            AccelKind::OctreeRevelles => "octree, top-down parametric traversal (Revelles et al. 2000)",
+            AccelKind::Grid => "uniform grid, 3D-DDA (Amanatides & Woo 1987)",
+            AccelKind::BvhGs => "BVH by incremental insertion, nearest box first (Goldsmith & Salmon 1987; Kay & Kajiya 1986; the paper's B.Box)",
+            AccelKind::BvhSah => "binned-SAH BVH, front to back (Wald 2007)",
+        }
+    }
+
+    /// Every accelerator, in the order reports list them.
     pub fn all() -> &'static [AccelKind] {
         &[
             AccelKind::Brute,
@@ -133,7 +127,6 @@ impl AccelKind {
             AccelKind::Grid,
             AccelKind::BvhGs,
             AccelKind::BvhSah,
-            AccelKind::Beam,
         ]
     }
 }
@@ -161,92 +154,90 @@ impl std::str::FromStr for AccelKind {
     }
 }
 
-/// Options of the structures' builders.
-#[derive(Clone, Debug)]
-pub struct BuildOptions {
-    /// The octree's build rule (every octree method).
-    pub octree: OctreeOptions,
-    /// Test each object at most once per ray even when it sits in several
-    /// leaves or cells (octree and grid methods).
-    pub mailbox: bool,
-    /// The grid's cells per axis; `None` for about `grid_lambda` cells per object.
-    pub grid_resolution: Option<[u32; 3]>,
-    /// Cells per object of the grid when its resolution is not given.
-    pub grid_lambda: f64,
-    /// Order in which `bvh-gs` inserts the objects. Default: shuffled with
-    /// seed 1, as Goldsmith & Salmon advise: file order is a little better on
-    /// the small balls-4 but worse on teapot-6 and tetra-6, and on the 600k
-    /// spheres of balls-6 it builds a tree 9980 deep with 7 times the cost.
-    pub insertion_order: InsertionOrder,
-    /// Bins per axis of the `bvh-sah` build (clamped to 2..=32).
-    pub sah_bins: u32,
-    /// The beam tracer's options.
-    pub beam: BeamOptions,
-    /// How the beam tracer traces secondary and handed-over rays.
-    pub secondary: Secondary,
+/// An accelerator with its own build options.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AccelSpec {
+    Brute,
+    OctreeRoot(OctreeOptions),
+    OctreeSamet(OctreeOptions),
+    OctreeLinks(OctreeOptions),
+    OctreeRevelles(OctreeOptions),
+    Grid(GridOptions),
+    BvhGs(InsertionOrder),
+    BvhSah(SahOptions),
 }
 
-impl Default for BuildOptions {
-    fn default() -> BuildOptions {
-        BuildOptions {
-            octree: OctreeOptions::default(),
-            mailbox: DEFAULT_MAILBOX,
-            grid_resolution: None,
-            grid_lambda: grid::DEFAULT_LAMBDA,
-            insertion_order: InsertionOrder::Shuffled { seed: 1 },
-            sah_bins: 16,
-            beam: BeamOptions::default(),
-            secondary: Secondary::OctreeLinks,
+impl AccelSpec {
+    /// `kind` with its default options.
+    pub fn of(kind: AccelKind) -> AccelSpec {
+        let octree = OctreeOptions::default();
+        match kind {
+            AccelKind::Brute => AccelSpec::Brute,
+            AccelKind::OctreeRoot => AccelSpec::OctreeRoot(octree),
+            AccelKind::OctreeSamet => AccelSpec::OctreeSamet(octree),
+            AccelKind::OctreeLinks => AccelSpec::OctreeLinks(octree),
+            AccelKind::OctreeRevelles => AccelSpec::OctreeRevelles(octree),
+            AccelKind::Grid => AccelSpec::Grid(GridOptions::default()),
+            AccelKind::BvhGs => AccelSpec::BvhGs(InsertionOrder::default()),
+            AccelKind::BvhSah => AccelSpec::BvhSah(SahOptions::default()),
         }
     }
-}
 
-/// Whether mailboxing is on by default (chosen by measurement; see the
-/// `candidates` module).
-pub const DEFAULT_MAILBOX: bool = true;
-
-/// Builds the accelerator `kind` over `scene`'s objects.
-pub fn build<'s>(
-    kind: AccelKind,
-    scene: &'s Scene,
-    options: &BuildOptions,
-) -> Box<dyn Accelerator + 's> {
-    let objects = &scene.objects;
-    let tree = || octree::Octree::build(objects, options.octree);
-    let mailbox = options.mailbox;
-    match kind {
-        AccelKind::Brute => Box::new(BruteForce::new(objects)),
-        AccelKind::OctreeRoot => Box::new(LeafToLeaf::new(objects, tree(), RootDescent, mailbox)),
-        AccelKind::OctreeSamet => Box::new(LeafToLeaf::new(objects, tree(), SametParent, mailbox)),
-        AccelKind::OctreeLinks => {
-            let tree = tree();
-            let links = NeighbourLinks::build(&tree);
-            Box::new(LeafToLeaf::new(objects, tree, links, mailbox))
+    pub fn kind(&self) -> AccelKind {
+        match self {
+            AccelSpec::Brute => AccelKind::Brute,
+            AccelSpec::OctreeRoot(_) => AccelKind::OctreeRoot,
+            AccelSpec::OctreeSamet(_) => AccelKind::OctreeSamet,
+            AccelSpec::OctreeLinks(_) => AccelKind::OctreeLinks,
+            AccelSpec::OctreeRevelles(_) => AccelKind::OctreeRevelles,
+            AccelSpec::Grid(_) => AccelKind::Grid,
+            AccelSpec::BvhGs(_) => AccelKind::BvhGs,
+            AccelSpec::BvhSah(_) => AccelKind::BvhSah,
         }
-        AccelKind::OctreeRevelles => Box::new(Revelles::new(objects, tree(), mailbox)),
-        AccelKind::Grid => Box::new(Grid::build(
-            objects,
-            options.grid_resolution,
-            options.grid_lambda,
-            mailbox,
-        )),
-        AccelKind::BvhGs => Box::new(GoldsmithSalmonBvh::new(objects, options.insertion_order)),
-        AccelKind::BvhSah => Box::new(SahBvh::new(objects, options.sah_bins)),
-        AccelKind::Beam => {
-            let tree = tree();
-            let walk: Box<dyn OctreeWalk + 's> = match options.secondary {
-                Secondary::OctreeLinks => {
-                    let links = NeighbourLinks::build(&tree);
-                    Box::new(LeafToLeaf::new(objects, tree, links, mailbox))
-                }
-                Secondary::OctreeSamet => {
-                    Box::new(LeafToLeaf::new(objects, tree, SametParent, mailbox))
-                }
-                Secondary::OctreeRoot => {
-                    Box::new(LeafToLeaf::new(objects, tree, RootDescent, mailbox))
-                }
-            };
-            Box::new(BeamTracer::new(objects, walk, options.beam))
+    }
+
+    /// The octree's options, for the octree methods.
+    pub fn octree(&self) -> Option<OctreeOptions> {
+        match *self {
+            AccelSpec::OctreeRoot(o)
+            | AccelSpec::OctreeSamet(o)
+            | AccelSpec::OctreeLinks(o)
+            | AccelSpec::OctreeRevelles(o) => Some(o),
+            _ => None,
+        }
+    }
+
+    /// The same, to change.
+    pub fn octree_mut(&mut self) -> Option<&mut OctreeOptions> {
+        match self {
+            AccelSpec::OctreeRoot(o)
+            | AccelSpec::OctreeSamet(o)
+            | AccelSpec::OctreeLinks(o)
+            | AccelSpec::OctreeRevelles(o) => Some(o),
+            _ => None,
+        }
+    }
+
+    /// Builds the accelerator over `objects`.
+    pub fn build<'s>(&self, objects: &'s [Primitive]) -> Box<dyn Accelerator + 's> {
+        let tree = |options: &OctreeOptions| octree::Octree::build(objects, *options);
+        match *self {
+            AccelSpec::Brute => Box::new(BruteForce::new(objects)),
+            AccelSpec::OctreeRoot(o) => {
+                Box::new(LeafToLeaf::new(objects, tree(&o), RootDescent, o.mailbox))
+            }
+            AccelSpec::OctreeSamet(o) => {
+                Box::new(LeafToLeaf::new(objects, tree(&o), SametParent, o.mailbox))
+            }
+            AccelSpec::OctreeLinks(o) => {
+                let tree = tree(&o);
+                let links = NeighbourLinks::build(&tree);
+                Box::new(LeafToLeaf::new(objects, tree, links, o.mailbox))
+            }
+            AccelSpec::OctreeRevelles(o) => Box::new(Revelles::new(objects, tree(&o), o.mailbox)),
+            AccelSpec::Grid(g) => Box::new(Grid::build(objects, g)),
+            AccelSpec::BvhGs(order) => Box::new(GoldsmithSalmonBvh::new(objects, order)),
+            AccelSpec::BvhSah(sah) => Box::new(SahBvh::new(objects, sah.bins)),
         }
     }
 }

@@ -27,6 +27,20 @@ pub struct BeamCells {
 }
 
 impl BeamCells {
+    /// Bytes held: the node-to-cell table, the ranges and the object lists.
+    pub fn bytes(&self) -> usize {
+        self.cell_of.len() * std::mem::size_of::<NodeId>()
+            + self.ranges.len() * std::mem::size_of::<(u32, u32)>()
+            + self.objects.len() * std::mem::size_of::<u32>()
+    }
+
+    /// The number of cells.
+    pub fn count(&self) -> usize {
+        (0..self.cell_of.len() as NodeId)
+            .filter(|&node| self.is_cell(node))
+            .count()
+    }
+
     pub fn new(tree: &Octree, max_objects: usize) -> BeamCells {
         let n = tree.nodes.len();
         // Bottom up (children come after their parent): the distinct objects
@@ -128,6 +142,7 @@ mod tests {
                 max_objects: 2,
                 max_depth: 8,
                 exact_overlap: false,
+                ..OctreeOptions::default()
             },
         )
     }

@@ -13,7 +13,7 @@
 //! Membership is *conservative*: [`ConvexPolygon::contains_widened`] accepts
 //! points within a distance `eps` outside the polygon, so a sample that
 //! rounding puts on the wrong side of a shared edge is found by both beams,
-//! never by neither (`beam-design.md`, "Staying exact").
+//! never by neither (`docs/design/beam-tracer.md`, "Exactness").
 //!
 //! Polygons live inline (no allocation in the beam loop), with room for
 //! [`MAX_VERTICES`]; a clip that would exceed it first replaces the polygon

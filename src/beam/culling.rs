@@ -187,6 +187,16 @@ impl CameraView {
         }
     }
 
+    /// Bytes held by the per-object tables.
+    pub fn bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.rectangles.len() * size_of::<ScreenRectangle>()
+            + self.silhouettes.len() * size_of::<Silhouette>()
+            + self.edges.len() * size_of::<HalfPlane>()
+            + self.near.len() * size_of::<f64>()
+            + self.by_distance.len() * size_of::<u32>()
+    }
+
     /// Whether this view was made for `camera` (the same to the bit).
     pub fn is_for(&self, camera: &Camera) -> bool {
         let bits = |c: &Camera| {

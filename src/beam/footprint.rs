@@ -7,7 +7,7 @@
 //! other axis, `lo_b <= e_b + (v - e_a) d_b / d_a <= hi_b`. Multiplying by
 //! `s d_a >= 0` makes each condition linear in `d`, hence a half-plane in
 //! screen space: a face's footprint is the intersection of five half-planes
-//! (`beam-design.md`, "Work in screen space"). The same formula gives entry
+//! (`docs/design/beam-tracer.md`, "Leaving a cell"). The same formula gives entry
 //! faces (eye outside) and exit faces (eye inside or anywhere on the inner
 //! side), needs no clipping to the eye plane, and stays right when the eye
 //! lies on the face's plane: the footprint becomes the half-screen `s d_a >= 0`.

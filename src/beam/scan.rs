@@ -1,5 +1,5 @@
 //! Scan-line enumeration of the samples inside a beam's section
-//! (the paper's "finding the rays in a beam"; `beam-design.md`), into a
+//! (the paper's "finding the rays in a beam"; `docs/design/beam-tracer.md`), into a
 //! [`SampleMask`].
 //!
 //! For each lattice row whose samples can lie in the polygon, the polygon
@@ -15,7 +15,7 @@
 
 use super::convex::{ConvexPolygon, Point};
 use super::mask::{span_bits, SampleMask};
-use crate::render::sampling::{SampleGrid, Tile};
+use crate::sampling::{SampleGrid, Tile};
 
 /// Slack, in cells, on lattice coordinates computed from screen ones: far
 /// above their rounding, far below a cell.

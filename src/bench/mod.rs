@@ -3,12 +3,15 @@
 //! (or, with [`BenchConfig::primary_only`], its primary visibility traced
 //! alone through [`count_primary`]) [`BenchConfig::repeats`] times.
 //!
-//! Each repeat builds the accelerator afresh, so a cell keeps four times
+//! Each repeat builds the method's structures afresh, so a cell keeps four times
 //! apart, as median, minimum and maximum over its repeats: build, primary
 //! visibility, shading (none with `primary_only`) and the total of the
 //! three. The paper's comparison is T.Haces (`beam`) against B.Box
 //! (`bvh-gs`), Samet-Estándar (`octree-samet`) and Samet-Net
 //! (`octree-links`) on its two scenes at five resolutions ([`BenchConfig::paper`]).
+//! A row is named by its whole method ([`MethodName`]: `bvh-sah` for
+//! every ray through the SAH BVH, `beam+bvh-sah` for beams and the SAH BVH
+//! for the rest, `beam` for the paper's beams and octree-links).
 //!
 //! The repeats run in rounds, every cell once per round, so that a burst
 //! of load from elsewhere on a shared machine spoils one repeat of many
@@ -29,14 +32,13 @@
 pub mod plot;
 pub mod report;
 
-use crate::accel::octree::OctreeOptions;
-use crate::accel::{self, AccelKind, BuildOptions};
-use crate::render::sampling::SampleGrid;
+use crate::accel::AccelKind;
+use crate::method::{Method, MethodName};
 use crate::render::{count_primary, render, RenderSettings};
+use crate::sampling::SampleGrid;
 use crate::scene::generate::Generator;
 use crate::scene::{CameraError, ParseOptions, Scene, SceneError};
 use crate::stats::TraceStats;
-use crate::visibility::{primary_of, RayByRay};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -54,11 +56,11 @@ pub const PAPER_RESOLUTIONS: [(u32, u32); 5] = [
 pub const PAPER_SCENES: [&str; 2] = ["paper-random", "paper-cluster"];
 
 /// The methods the paper compared.
-pub const PAPER_METHODS: [AccelKind; 4] = [
-    AccelKind::BvhGs,
-    AccelKind::OctreeSamet,
-    AccelKind::OctreeLinks,
-    AccelKind::Beam,
+pub const PAPER_METHODS: [MethodName; 4] = [
+    MethodName::rays(AccelKind::BvhGs),
+    MethodName::rays(AccelKind::OctreeSamet),
+    MethodName::rays(AccelKind::OctreeLinks),
+    MethodName::PAPER_BEAM,
 ];
 
 /// The paper's octree build rule, a leaf holds at most two objects, which
@@ -74,21 +76,19 @@ pub const PAPER_MAX_OBJECTS: usize = 2;
 pub const DEFAULT_BRUTE_LIMIT: f64 = 1e9;
 
 /// The paper's name of a method, for the methods it compared.
-pub fn paper_name(kind: AccelKind) -> Option<&'static str> {
-    match kind {
-        AccelKind::BvhGs => Some("B.Box"),
-        AccelKind::OctreeSamet => Some("Samet-Estándar"),
-        AccelKind::OctreeLinks => Some("Samet-Net"),
-        AccelKind::Beam => Some("T.Haces"),
-        _ => None,
-    }
+pub fn paper_name(method: MethodName) -> Option<&'static str> {
+    const NAMES: [&str; 4] = ["B.Box", "Samet-Estándar", "Samet-Net", "T.Haces"];
+    PAPER_METHODS
+        .iter()
+        .position(|&m| m == method)
+        .map(|i| NAMES[i])
 }
 
 /// A method's name with the paper's in parentheses: `bvh-gs (B.Box)`.
-pub fn method_label(kind: AccelKind) -> String {
-    match paper_name(kind) {
-        Some(paper) => format!("{} ({paper})", kind.name()),
-        None => kind.name().to_string(),
+pub fn method_label(method: MethodName) -> String {
+    match paper_name(method) {
+        Some(paper) => format!("{method} ({paper})"),
+        None => method.to_string(),
     }
 }
 
@@ -97,7 +97,8 @@ pub fn method_label(kind: AccelKind) -> String {
 pub struct BenchConfig {
     /// Scene names as [`Scene::open`] takes them.
     pub scenes: Vec<String>,
-    pub accels: Vec<AccelKind>,
+    /// The methods with their options (names unique).
+    pub methods: Vec<Method>,
     /// `(width, height)` in pixels.
     pub resolutions: Vec<(u32, u32)>,
     /// Samples per pixel, each a square `k * k`.
@@ -110,12 +111,10 @@ pub struct BenchConfig {
     pub primary_only: bool,
     /// Skip brute force above this many object × primary-ray pairs.
     pub brute_limit: f64,
-    /// The build options; the octree's `max_objects` is overridden by
-    /// [`BenchConfig::max_objects`].
-    pub build: BuildOptions,
-    /// The octree's objects per leaf; `None` for [`PAPER_MAX_OBJECTS`] on the
-    /// paper's generated scenes and the default rule on the others.
-    pub max_objects: Option<usize>,
+    /// Whether octrees follow the paper's rule, at most
+    /// [`PAPER_MAX_OBJECTS`] objects per leaf, on the paper's generated
+    /// scenes (the methods' own rule applies to the other scenes).
+    pub paper_octree_rule: bool,
     pub parse: ParseOptions,
     /// Longest chain of rays, primary ray included.
     pub max_depth: u32,
@@ -136,20 +135,23 @@ pub struct Provenance {
 
 impl BenchConfig {
     /// The paper's matrix: its two scenes at its five resolutions, one
-    /// sample per pixel, its four methods and every other one, the paper's
-    /// octree rule on its scenes, five repeats on one thread.
+    /// sample per pixel, its four methods, every other ray-by-ray method and
+    /// the default method, the paper's octree rule on its scenes, five
+    /// repeats on one thread.
     pub fn paper() -> BenchConfig {
         BenchConfig {
             scenes: PAPER_SCENES.iter().map(|s| s.to_string()).collect(),
-            accels: AccelKind::all().to_vec(),
+            methods: BenchConfig::paper_matrix_methods()
+                .into_iter()
+                .map(Method::of)
+                .collect(),
             resolutions: PAPER_RESOLUTIONS.to_vec(),
             spp: vec![1],
             threads: 1,
             repeats: 5,
             primary_only: false,
             brute_limit: DEFAULT_BRUTE_LIMIT,
-            build: BuildOptions::default(),
-            max_objects: None,
+            paper_octree_rule: true,
             parse: ParseOptions::default(),
             max_depth: 5,
             tile_pixels: 16,
@@ -161,11 +163,22 @@ impl BenchConfig {
     /// smallest resolutions, its four methods, one repeat.
     pub fn quick() -> BenchConfig {
         BenchConfig {
-            accels: PAPER_METHODS.to_vec(),
+            methods: PAPER_METHODS.into_iter().map(Method::of).collect(),
             resolutions: PAPER_RESOLUTIONS[..2].to_vec(),
             repeats: 1,
             ..BenchConfig::paper()
         }
+    }
+
+    /// The methods of the paper's matrix: every ray-by-ray method, the
+    /// paper's beam method and the default method.
+    pub fn paper_matrix_methods() -> Vec<MethodName> {
+        let mut methods: Vec<MethodName> = AccelKind::all()
+            .iter()
+            .map(|&k| MethodName::rays(k))
+            .collect();
+        methods.extend([MethodName::PAPER_BEAM, MethodName::DEFAULT]);
+        methods
     }
 }
 
@@ -194,8 +207,9 @@ pub struct BenchScene {
     /// The name it was given by.
     pub spec: String,
     pub scene: Scene,
-    /// The accelerators' build options for this scene.
-    pub build: BuildOptions,
+    /// The methods as this scene runs them (the paper's octree rule
+    /// applied on the paper's scenes).
+    pub methods: Vec<Method>,
 }
 
 /// One cell of the matrix.
@@ -203,7 +217,8 @@ pub struct BenchScene {
 pub struct Cell {
     /// Index into [`Bench::scenes`].
     pub scene: usize,
-    pub accel: AccelKind,
+    /// Index into [`BenchConfig::methods`].
+    pub method: usize,
     pub width: u32,
     pub height: u32,
     pub spp: u32,
@@ -256,7 +271,7 @@ pub struct Measurement {
     pub stats: TraceStats,
     /// The beam tracer's phase shares (beam cells only).
     pub beam_phases: Option<[(&'static str, f64); 4]>,
-    /// The accelerator's structure report.
+    /// The method's structure report.
     pub structure: serde_json::Value,
 }
 
@@ -283,7 +298,7 @@ pub enum Outcome {
 pub struct Row {
     pub scene: String,
     pub objects: usize,
-    pub accel: AccelKind,
+    pub method: MethodName,
     pub width: u32,
     pub height: u32,
     pub spp: u32,
@@ -312,8 +327,11 @@ pub struct Meta {
     pub repeats: u32,
     pub primary_only: bool,
     pub brute_limit: f64,
-    /// `None` for the paper's rule on its scenes, the default elsewhere.
-    pub octree_max_objects: Option<usize>,
+    /// Whether the paper's octree rule applied on its scenes.
+    pub paper_octree_rule: bool,
+    /// The first method's octree rule (objects per leaf, depth limit),
+    /// which every octree of the run shares but for the paper's rule.
+    pub octree_max_objects: usize,
     pub octree_max_depth: u32,
     pub max_depth: u32,
 }
@@ -339,8 +357,8 @@ impl BenchResults {
         distinct(self.rows.iter().map(|r| (r.width, r.height)))
     }
 
-    pub fn accels(&self) -> Vec<AccelKind> {
-        distinct(self.rows.iter().map(|r| r.accel))
+    pub fn methods(&self) -> Vec<MethodName> {
+        distinct(self.rows.iter().map(|r| r.method))
     }
 
     /// The rows of one scene, in the order they ran.
@@ -393,7 +411,7 @@ impl Bench {
     pub fn new(config: BenchConfig) -> Result<Bench, BenchError> {
         let empty = [
             ("scenes", config.scenes.is_empty()),
-            ("methods", config.accels.is_empty()),
+            ("methods", config.methods.is_empty()),
             ("resolutions", config.resolutions.is_empty()),
             ("samples per pixel", config.spp.is_empty()),
         ];
@@ -407,6 +425,15 @@ impl Bench {
                 "expected at least one repeat and one thread".into(),
             ));
         }
+        let names: Vec<MethodName> = config.methods.iter().map(Method::name).collect();
+        if let Some(m) = names
+            .iter()
+            .find(|&m| names.iter().filter(|&n| n == m).count() > 1)
+        {
+            return Err(BenchError::Config(format!(
+                "expected each method once, found {m} twice"
+            )));
+        }
         if let Some(n) = config.spp.iter().find(|&&n| !is_square(n)) {
             return Err(BenchError::Config(format!(
                 "expected square numbers of samples per pixel (1, 4, 9, ...), found {n}"
@@ -418,16 +445,16 @@ impl Bench {
             .map(|spec| {
                 let scene = Scene::open(Path::new(spec), &config.parse)?;
                 let generated = matches!(Generator::parse_spec(spec), Ok(Some(_)));
-                let mut build = config.build.clone();
-                build.octree.max_objects = config.max_objects.unwrap_or(if generated {
-                    PAPER_MAX_OBJECTS
-                } else {
-                    OctreeOptions::default().max_objects
-                });
+                let mut methods = config.methods.clone();
+                if generated && config.paper_octree_rule {
+                    for method in &mut methods {
+                        method.set_octree(|o| o.max_objects = PAPER_MAX_OBJECTS);
+                    }
+                }
                 Ok(BenchScene {
                     spec: spec.clone(),
                     scene,
-                    build,
+                    methods,
                 })
             })
             .collect::<Result<Vec<_>, BenchError>>()?;
@@ -449,10 +476,10 @@ impl Bench {
         for scene in 0..self.scenes.len() {
             for &spp in &c.spp {
                 for &(width, height) in &c.resolutions {
-                    for &accel in &c.accels {
+                    for method in 0..c.methods.len() {
                         cells.push(Cell {
                             scene,
-                            accel,
+                            method,
                             width,
                             height,
                             spp,
@@ -464,11 +491,18 @@ impl Bench {
         cells
     }
 
-    /// Why `cell` is not run, if it is not.
+    /// The method of `cell`.
+    pub fn method(&self, cell: &Cell) -> MethodName {
+        self.config.methods[cell.method].name()
+    }
+
+    /// Why `cell` is not run, if it is not: brute force for primary rays
+    /// over the limit.
     pub fn skip_reason(&self, cell: &Cell) -> Option<String> {
         let objects = self.scenes[cell.scene].scene.objects.len();
         let cost = objects as f64 * cell.primary_rays() as f64;
-        (cell.accel == AccelKind::Brute && cost > self.config.brute_limit).then(|| {
+        let brute = self.method(cell) == MethodName::rays(AccelKind::Brute);
+        (brute && cost > self.config.brute_limit).then(|| {
             format!(
                 "brute force would make about {cost:.2e} intersection tests ({objects} objects x {} primary rays), above the limit of {:.0e} (--brute-limit)",
                 cell.primary_rays(),
@@ -502,7 +536,7 @@ impl Bench {
             .chain(
                 measured
                     .iter()
-                    .filter(|&&i| cells[i].accel == AccelKind::Beam)
+                    .filter(|&&i| self.config.methods[cells[i].method].beam.is_some())
                     .map(|&i| (i, true)),
             )
             .collect();
@@ -519,7 +553,11 @@ impl Bench {
             };
             let what = format!(
                 "{} {}x{} spp {} {}, {run_name}",
-                bench_scene.spec, cell.width, cell.height, cell.spp, cell.accel
+                bench_scene.spec,
+                cell.width,
+                cell.height,
+                cell.spp,
+                self.method(cell)
             );
             progress(&BenchProgress {
                 index,
@@ -528,11 +566,14 @@ impl Bench {
                 work_done,
                 work_total,
             });
-            let mut options = bench_scene.build.clone();
-            options.beam.time_phases = timed;
+            let method = &bench_scene.methods[cell.method];
             let (settings, grid) = &prepared[i];
+            let settings = RenderSettings {
+                time_phases: timed,
+                ..settings.clone()
+            };
             let run = pool
-                .install(|| self.run_once(&bench_scene.scene, cell, settings, grid, &options))
+                .install(|| self.run_once(&bench_scene.scene, method, &settings, grid))
                 .map_err(|source| BenchError::Camera {
                     scene: bench_scene.spec.clone(),
                     source,
@@ -552,7 +593,7 @@ impl Bench {
                 Row {
                     scene: bench_scene.spec.clone(),
                     objects: bench_scene.scene.objects.len(),
-                    accel: cell.accel,
+                    method: self.method(cell),
                     width: cell.width,
                     height: cell.height,
                     spp: cell.spp,
@@ -572,6 +613,11 @@ impl Bench {
 
     fn meta(&self) -> Meta {
         let c = &self.config;
+        let octree = c
+            .methods
+            .iter()
+            .find_map(|m| m.accel.octree().or(m.beam.map(|b| b.octree)))
+            .unwrap_or_default();
         Meta {
             octobeam: env!("CARGO_PKG_VERSION"),
             command: c.provenance.command.clone(),
@@ -581,8 +627,9 @@ impl Bench {
             repeats: c.repeats,
             primary_only: c.primary_only,
             brute_limit: c.brute_limit,
-            octree_max_objects: c.max_objects,
-            octree_max_depth: c.build.octree.max_depth,
+            paper_octree_rule: c.paper_octree_rule,
+            octree_max_objects: octree.max_objects,
+            octree_max_depth: octree.max_depth,
             max_depth: c.max_depth,
         }
     }
@@ -598,6 +645,7 @@ impl Bench {
             max_depth: self.config.max_depth,
             tile_pixels: self.config.tile_pixels,
             show: None,
+            time_phases: false,
         };
         let grid =
             settings
@@ -609,26 +657,23 @@ impl Bench {
         Ok((settings, grid))
     }
 
-    /// Builds `cell`'s accelerator and renders (or traces primary rays).
+    /// Builds `method`'s structures and renders (or traces primary rays).
     fn run_once(
         &self,
         scene: &Scene,
-        cell: &Cell,
+        method: &Method,
         settings: &RenderSettings,
         grid: &SampleGrid,
-        options: &BuildOptions,
     ) -> Result<Run, CameraError> {
         let start = Instant::now();
-        let accel = accel::build(cell.accel, scene, options);
+        let built = method.build(&scene.objects);
         let build = start.elapsed().as_secs_f64();
-        let ray_by_ray = RayByRay { accel: &*accel };
-        let primary = primary_of(&*accel, &ray_by_ray);
         let (primary_seconds, shading, stats) = if self.config.primary_only {
             let start = Instant::now();
-            let stats = count_primary(grid, primary, settings.tile_pixels);
+            let stats = count_primary(grid, &built, settings.tile_pixels, settings.time_phases);
             (start.elapsed().as_secs_f64(), None, stats)
         } else {
-            let out = render(scene, &*accel, primary, settings, &|| {})?;
+            let out = render(scene, built.accel(), &built, settings, &|| {})?;
             (out.primary_seconds, Some(out.shading_seconds), out.stats)
         };
         Ok(Run {
@@ -637,7 +682,7 @@ impl Bench {
             shading,
             total: start.elapsed().as_secs_f64(),
             stats,
-            structure: accel.structure(),
+            structure: built.structure(),
         })
     }
 }
@@ -681,17 +726,20 @@ mod tests {
     #[test]
     fn brute_force_is_skipped_above_the_limit() {
         let mut config = BenchConfig::quick();
-        config.accels = vec![AccelKind::Brute, AccelKind::Beam];
+        config.methods = vec![
+            Method::of(MethodName::rays(AccelKind::Brute)),
+            Method::of(MethodName::PAPER_BEAM),
+        ];
         config.brute_limit = 400.0 * 320.0 * 200.0;
         let bench = Bench::new(config).unwrap();
         let skipped: Vec<_> = bench
             .cells()
             .into_iter()
-            .filter_map(|c| bench.skip_reason(&c).map(|_| (c.scene, c.accel, c.width)))
+            .filter_map(|c| bench.skip_reason(&c).map(|_| (c.scene, c.method, c.width)))
             .collect();
         // paper-random (400 objects) is at the limit at 320x200, above it at
         // 640x480; paper-cluster (65 objects) stays below.
-        assert_eq!(skipped, [(0, AccelKind::Brute, 640)]);
+        assert_eq!(skipped, [(0, 0, 640)]);
     }
 
     #[test]
@@ -700,7 +748,10 @@ mod tests {
         config.spp = vec![3];
         assert!(matches!(Bench::new(config), Err(BenchError::Config(_))));
         let mut config = BenchConfig::quick();
-        config.accels.clear();
+        config.methods.clear();
+        assert!(matches!(Bench::new(config), Err(BenchError::Config(_))));
+        let mut config = BenchConfig::quick();
+        config.methods.push(config.methods[0]);
         assert!(matches!(Bench::new(config), Err(BenchError::Config(_))));
         let mut config = BenchConfig::quick();
         config.scenes = vec!["no-such-scene".into()];

@@ -17,6 +17,7 @@
 
 use super::{method_label, BenchError, BenchResults, Measurement, Row};
 use crate::accel::AccelKind;
+use crate::method::{MethodName, PrimaryKind};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -28,18 +29,26 @@ const SIZE: (u32, u32) = (800, 460);
 const LEGEND_WIDTH: u32 = 210;
 const FONT: &str = "sans-serif";
 
-/// Each method's colour (Tableau 10).
-fn colour(kind: AccelKind) -> RGBColor {
-    match kind {
+/// Each method's colour: Tableau 10 by accelerator for the ray-by-ray
+/// methods, red for the paper's beam method, and the accelerator's colour
+/// darkened for beams with another accelerator.
+fn colour(method: MethodName) -> RGBColor {
+    if method == MethodName::PAPER_BEAM {
+        return RGBColor(214, 39, 40);
+    }
+    let RGBColor(r, g, b) = match method.accel {
         AccelKind::BvhGs => RGBColor(31, 119, 180),
         AccelKind::OctreeSamet => RGBColor(255, 127, 14),
         AccelKind::OctreeLinks => RGBColor(44, 160, 44),
-        AccelKind::Beam => RGBColor(214, 39, 40),
         AccelKind::OctreeRoot => RGBColor(148, 103, 189),
         AccelKind::OctreeRevelles => RGBColor(140, 86, 75),
         AccelKind::Grid => RGBColor(227, 119, 194),
         AccelKind::BvhSah => RGBColor(188, 189, 34),
         AccelKind::Brute => RGBColor(127, 127, 127),
+    };
+    match method.primary {
+        PrimaryKind::Rays => RGBColor(r, g, b),
+        PrimaryKind::Beam => RGBColor(r / 2, g / 2, b / 2),
     }
 }
 
@@ -90,7 +99,7 @@ struct Chart<'a> {
     y_desc: &'static str,
     /// Lines under the legend.
     notes: Vec<String>,
-    accels: &'a [AccelKind],
+    methods: &'a [MethodName],
     value: Value,
 }
 
@@ -118,7 +127,7 @@ pub fn write_plots(dir: &Path, results: &BenchResults) -> Result<Vec<PathBuf>, B
         Ok::<(), BenchError>(())
     };
     let meta = &results.meta;
-    let accels = results.accels();
+    let methods = results.methods();
     let resolutions = results.resolutions();
     let spps = results.spps();
     let (time_desc, time_note) = if meta.primary_only {
@@ -141,7 +150,7 @@ pub fn write_plots(dir: &Path, results: &BenchResults) -> Result<Vec<PathBuf>, B
             x_desc: "image resolution (pixels)",
             y_desc,
             notes: notes.iter().map(|n| n.to_string()).collect(),
-            accels: &accels,
+            methods: &methods,
             value,
         };
         for &spp in &spps {
@@ -231,11 +240,11 @@ fn extent(rows: &[&Row], chart: &Chart) -> (f64, f64) {
 /// highest are cut so that the rest stay readable.
 fn linear_top(rows: &[&Row], chart: &Chart) -> (f64, f64) {
     let mut highs: Vec<f64> = chart
-        .accels
+        .methods
         .iter()
-        .map(|&accel| {
+        .map(|&method| {
             rows.iter()
-                .filter(|r| r.accel == accel)
+                .filter(|r| r.method == method)
                 .filter_map(|r| (chart.value)(r, r.measured()?))
                 .fold(0.0, |m, (_, _, hi)| f64::max(m, hi))
         })
@@ -308,11 +317,11 @@ fn legend(area: &Area, chart: &Chart, cut: Option<&str>) -> DrawResult {
     let left = Pos::new(HPos::Left, VPos::Center);
     let style = TextStyle::from((FONT, 14).into_font()).pos(left);
     let mut y = 60;
-    for &accel in chart.accels {
-        let c = colour(accel);
+    for &method in chart.methods {
+        let c = colour(method);
         area.draw(&Rectangle::new([(6, y - 7), (26, y + 7)], c.filled()))
             .map_err(text_err)?;
-        area.draw(&Text::new(method_label(accel), (32, y), style.clone()))
+        area.draw(&Text::new(method_label(method), (32, y), style.clone()))
             .map_err(text_err)?;
         y += 24;
     }
@@ -395,17 +404,17 @@ where
         }
     };
     let mut plot = frame(&area, chart, (-0.5..n as f64 - 0.5, n, &label), y_range)?;
-    let width = 0.8 / chart.accels.len().max(1) as f64;
+    let width = 0.8 / chart.methods.len().max(1) as f64;
     let mut cut = false;
-    for (j, &accel) in chart.accels.iter().enumerate() {
-        let c = colour(accel);
+    for (j, &method) in chart.methods.iter().enumerate() {
+        let c = colour(method);
         let placed: Vec<(f64, (f64, f64, f64))> = resolutions
             .iter()
             .enumerate()
             .filter_map(|(i, &(w, h))| {
                 let row = rows
                     .iter()
-                    .find(|r| r.accel == accel && r.width == w && r.height == h)?;
+                    .find(|r| r.method == method && r.width == w && r.height == h)?;
                 let value = (chart.value)(row, row.measured()?)?;
                 Some((i as f64 - 0.4 + j as f64 * width, value))
             })
@@ -457,14 +466,14 @@ where
     let x_range = 0.0..x_max.max(1e-6) * 1.05;
     let mut plot = frame(&area, chart, (x_range, 10, &|v| number(*v)), y_range)?;
     let mut cut = false;
-    for &accel in chart.accels {
+    for &method in chart.methods {
         let mut points: Vec<(f64, f64)> = rows
             .iter()
-            .filter(|r| r.accel == accel)
+            .filter(|r| r.method == method)
             .filter_map(|r| Some((millions(r), (chart.value)(r, r.measured()?)?.0)))
             .collect();
         points.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let c = colour(accel);
+        let c = colour(method);
         for piece in clip_line(&points, clip) {
             plot.draw_series(LineSeries::new(piece, c.stroke_width(2)))
                 .map_err(text_err)?;

@@ -11,7 +11,6 @@ use super::{
     method_label, paper_name, BenchError, BenchResults, Measurement, Meta, Outcome, Row, Spread,
     PAPER_MAX_OBJECTS,
 };
-use crate::accel::octree::OctreeOptions;
 use crate::stats::{BeamCounters, TraceStats};
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -149,8 +148,10 @@ pub fn columns(meta: &Meta, row: &Row) -> Vec<(String, Value)> {
     let mut c: Vec<(String, Value)> = vec![
         ("scene".into(), json!(row.scene)),
         ("objects".into(), json!(row.objects)),
-        ("accel".into(), json!(row.accel.name())),
-        ("paper_name".into(), json!(paper_name(row.accel))),
+        ("method".into(), json!(row.method.to_string())),
+        ("primary".into(), json!(row.method.primary.name())),
+        ("accel".into(), json!(row.method.accel.name())),
+        ("paper_name".into(), json!(paper_name(row.method))),
         ("width".into(), json!(row.width)),
         ("height".into(), json!(row.height)),
         ("spp".into(), json!(row.spp)),
@@ -315,7 +316,7 @@ fn method_table(
     let body: Vec<Vec<String>> = rows
         .iter()
         .filter_map(|row| {
-            let mut line = vec![method_label(row.accel)];
+            let mut line = vec![method_label(row.method)];
             line.extend(cells(row, row.measured()?)?);
             Some(line)
         })
@@ -353,12 +354,13 @@ pub fn markdown(results: &BenchResults) -> String {
         "- each cell: {what}, {} repeat(s); times are medians in seconds (min and max in results.csv)",
         meta.repeats
     );
-    let rule = match meta.octree_max_objects {
-        Some(n) => format!("at most {n} objects per leaf"),
-        None => format!(
+    let rule = if meta.paper_octree_rule {
+        format!(
             "at most {PAPER_MAX_OBJECTS} objects per leaf on the paper's scenes (its rule), {} on others",
-            OctreeOptions::default().max_objects
-        ),
+            meta.octree_max_objects
+        )
+    } else {
+        format!("at most {} objects per leaf", meta.octree_max_objects)
     };
     let _ = writeln!(
         out,
@@ -379,7 +381,7 @@ pub fn markdown(results: &BenchResults) -> String {
                 .filter_map(|r| match &r.outcome {
                     Outcome::Skipped(reason) => Some(format!(
                         "- {} at {}x{}: {reason}",
-                        r.accel, r.width, r.height
+                        r.method, r.width, r.height
                     )),
                     Outcome::Measured(_) => None,
                 })
@@ -395,20 +397,20 @@ pub fn markdown(results: &BenchResults) -> String {
 /// Time by method and resolution, and the same over the fastest method's.
 fn time_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
     let resolutions = results.resolutions();
-    let find = |accel, (w, h): (u32, u32)| {
+    let find = |method, (w, h): (u32, u32)| {
         rows.iter()
-            .find(|r| r.accel == accel && r.width == w && r.height == h)
+            .find(|r| r.method == method && r.width == w && r.height == h)
     };
-    let time_of = |accel, res| {
-        find(accel, res)
+    let time_of = |method, res| {
+        find(method, res)
             .and_then(|r| r.measured())
             .map(|m| m.time().median)
     };
-    let accels = results.accels();
+    let methods = results.methods();
     let fastest: Vec<Option<f64>> = resolutions
         .iter()
         .map(|&res| {
-            accels
+            methods
                 .iter()
                 .filter_map(|&a| time_of(a, res))
                 .min_by(f64::total_cmp)
@@ -420,21 +422,21 @@ fn time_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
     heading.push("slope (s per million rays)".into());
     let mut times = Vec::new();
     let mut ratios = Vec::new();
-    for &accel in &accels {
-        let mut t = vec![method_label(accel)];
-        let mut r = vec![method_label(accel)];
+    for &method in &methods {
+        let mut t = vec![method_label(method)];
+        let mut r = vec![method_label(method)];
         let points: Vec<(f64, f64)> = rows
             .iter()
-            .filter(|row| row.accel == accel)
+            .filter(|row| row.method == method)
             .filter_map(|row| Some((row.primary_rays as f64 / 1e6, row.measured()?.time().median)))
             .collect();
         for (&res, fastest) in resolutions.iter().zip(&fastest) {
-            t.push(match find(accel, res).map(|row| row.measured()) {
+            t.push(match find(method, res).map(|row| row.measured()) {
                 None => String::new(),
                 Some(None) => "skipped".into(),
                 Some(Some(m)) => seconds(m.time().median),
             });
-            r.push(match (time_of(accel, res), fastest) {
+            r.push(match (time_of(method, res), fastest) {
                 (Some(x), Some(f)) => format!("{:.2}", x / f),
                 _ => String::new(),
             });
@@ -473,11 +475,11 @@ fn slope(points: &[(f64, f64)]) -> Option<f64> {
 /// structures, each method at the largest resolution where it was measured.
 fn largest_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
     let largest: Vec<&Row> = results
-        .accels()
+        .methods()
         .into_iter()
         .filter_map(|a| {
             rows.iter()
-                .filter(|r| r.accel == a && r.measured().is_some())
+                .filter(|r| r.method == a && r.measured().is_some())
                 .max_by_key(|r| r.primary_rays)
                 .copied()
         })

@@ -2,7 +2,7 @@
 //!
 //! Each primitive answers three questions: its bounding box, the smallest ray
 //! parameter `t` with `ray.t_min < t < ray.t_max` at which the ray meets its
-//! surface (both sides count, see `nff.md`), and the surface normal at a point
+//! surface (both sides count, see `docs/design/shading.md`), and the surface normal at a point
 //! on it. Every accelerator and the beam tracer call [`Primitive::intersect`]
 //! and nothing else to decide a hit, which is why their answers agree to the
 //! bit with brute force.

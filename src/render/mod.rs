@@ -6,18 +6,17 @@
 //! counters are the same for every thread count.
 
 pub mod image;
-pub mod sampling;
 pub mod show;
 pub mod whitted;
 
 use crate::accel::{Accelerator, Hit};
 use crate::math::Vec3;
+use crate::sampling::{SampleGrid, Tile};
 use crate::scene::{Camera, CameraError, Scene};
 use crate::stats::TraceStats;
 use crate::visibility::{PrimaryVisibility, SampleTrace};
 use image::Image;
 use rayon::prelude::*;
-use sampling::{SampleGrid, Tile};
 use std::time::Instant;
 use whitted::Whitted;
 
@@ -36,6 +35,8 @@ pub struct RenderSettings {
     pub tile_pixels: u32,
     /// Picture primary visibility's work instead of shading.
     pub show: Option<show::Show>,
+    /// Time the stages' phases into the counters (`--stats`).
+    pub time_phases: bool,
 }
 
 impl RenderSettings {
@@ -49,6 +50,7 @@ impl RenderSettings {
             max_depth: 5,
             tile_pixels: 16,
             show: None,
+            time_phases: false,
         }
     }
 
@@ -76,12 +78,14 @@ pub struct TileHits {
 }
 
 /// The first hits of every tile of `grid`, in tile order, with their
-/// counters; with `with_traces`, each sample's cost and beam as well.
+/// counters (phases timed with `time_phases`); with `with_traces`, each
+/// sample's cost and beam as well.
 pub fn trace_primary(
     grid: &SampleGrid,
     primary: &dyn PrimaryVisibility,
     tile_pixels: u32,
     with_traces: bool,
+    time_phases: bool,
     progress: &(dyn Fn() + Sync),
 ) -> (Vec<TileHits>, TraceStats) {
     let traced: Vec<(TileHits, TraceStats)> = grid
@@ -91,7 +95,7 @@ pub fn trace_primary(
             let mut hits = Vec::new();
             let mut traces = vec![SampleTrace::default(); if with_traces { tile.len() } else { 0 }];
             let wanted = with_traces.then_some(traces.as_mut_slice());
-            let stats = trace_tile(grid, primary, &tile, &mut hits, wanted);
+            let stats = trace_tile(grid, primary, &tile, &mut hits, wanted, time_phases);
             progress();
             (TileHits { tile, hits, traces }, stats)
         })
@@ -115,8 +119,9 @@ fn trace_tile(
     tile: &Tile,
     hits: &mut Vec<Option<Hit>>,
     traces: Option<&mut [SampleTrace]>,
+    time_phases: bool,
 ) -> TraceStats {
-    let mut stats = TraceStats::default();
+    let mut stats = TraceStats::new(time_phases);
     hits.clear();
     hits.resize(tile.len(), None);
     primary.first_hits(grid, tile, hits, &mut stats, traces);
@@ -133,11 +138,12 @@ pub fn count_primary(
     grid: &SampleGrid,
     primary: &dyn PrimaryVisibility,
     tile_pixels: u32,
+    time_phases: bool,
 ) -> TraceStats {
     grid.tiles(tile_pixels)
         .into_par_iter()
         .map_init(Vec::new, |hits, tile| {
-            trace_tile(grid, primary, &tile, hits, None)
+            trace_tile(grid, primary, &tile, hits, None, time_phases)
         })
         .reduce(TraceStats::default, |mut total, stats| {
             total += stats;
@@ -162,6 +168,7 @@ pub fn render(
         primary,
         settings.tile_pixels,
         settings.show.is_some(),
+        settings.time_phases,
         progress,
     );
     let primary_seconds = start.elapsed().as_secs_f64();

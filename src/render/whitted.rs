@@ -1,5 +1,5 @@
 //! Whitted shading (Whitted 1980) with the rules SPD's statistics assume
-//! (`nff.md`): Phong diffuse and specular terms per point light, one shadow
+//! (`docs/design/shading.md`): Phong diffuse and specular terms per point light, one shadow
 //! ray per light that is not behind the surface, a reflected ray when
 //! `Ks > 0` and a refracted ray when `T > 0` (total internal reflection sends
 //! the refracted share along the mirror direction), the background for misses,

@@ -1,4 +1,4 @@
-//! The exact NFF pinhole camera (`nff.md`, "The camera (exact)").
+//! The exact NFF pinhole camera (`docs/design/nff-and-camera.md`, "The camera").
 //!
 //! A screen point `(x, y)` stands for the direction `d + x r + y u` on the
 //! plane at distance 1 from the eye. Pixel `(i, j)` (column from the left,

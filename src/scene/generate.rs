@@ -90,6 +90,84 @@ impl Generator {
     }
 }
 
+/// A seeded random scene for tests, `n` objects of every kind: spheres,
+/// convex and concave quadrilaterals, triangles, patches, cones and
+/// axis-aligned squares at half-unit heights (hits exactly on box faces),
+/// every fifth centred on one of the planes x, y, z = 0 (where octrees and
+/// grids split), every ninth an exact copy of the one before (ties in `t`);
+/// the camera of [`RANDOM_SCENE_VIEW`] and one light. Parsed leniently: a
+/// random triangle may be degenerate and is then skipped. The same seed
+/// gives the same scene.
+pub fn random_scene(seed: u64, n: usize) -> Scene {
+    let mut rng = SplitMix64(seed);
+    let mut text = format!("{RANDOM_SCENE_VIEW}\nl 5 -5 10\n");
+    let p = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
+    let mut previous = String::new();
+    for i in 0..n {
+        if i % 9 == 8 {
+            text += &previous;
+            continue;
+        }
+        let mut c = rng.in_cube(4.0);
+        if i % 5 == 0 {
+            c = c.with_axis(i % 3, 0.0);
+        }
+        let size = rng.range(0.05, 1.0);
+        let object = match i % 6 {
+            0 => format!("s {} {size}\n", p(c)),
+            1 => {
+                // Concave when the third vertex folds inwards.
+                let (a, b) = (rng.direction() * size, rng.direction() * size);
+                let fold = rng.range(0.2, 1.0);
+                format!(
+                    "p 4\n{}\n{}\n{}\n{}\n",
+                    p(c),
+                    p(c + a),
+                    p(c + a * fold + b * 0.3),
+                    p(c + b)
+                )
+            }
+            2 => {
+                let (a, b) = (rng.in_cube(size), rng.in_cube(size));
+                format!("p 3\n{}\n{}\n{}\n", p(c), p(c + a), p(c + b))
+            }
+            3 => {
+                let (a, b) = (rng.direction() * size, rng.direction() * size);
+                let n = a.cross(b);
+                format!(
+                    "pp 3\n{} {}\n{} {}\n{} {}\n",
+                    p(c),
+                    p(n),
+                    p(c + a),
+                    p(n),
+                    p(c + b),
+                    p(n)
+                )
+            }
+            4 => format!(
+                "c {} {} {} {}\n",
+                p(c),
+                size * 0.5,
+                p(c + rng.direction() * size * 2.0),
+                size * rng.unit() * 0.5
+            ),
+            _ => {
+                let (x, y, z) = (c.x, c.y, (c.z * 2.0).round() / 2.0);
+                let (x1, y1) = (x + size, y + size);
+                format!("p 4\n{x} {y} {z}\n{x1} {y} {z}\n{x1} {y1} {z}\n{x} {y1} {z}\n")
+            }
+        };
+        text += &object;
+        previous = object;
+    }
+    nff::parse(text.as_bytes(), "<random>", &ParseOptions { lenient: true })
+        .expect("random scenes parse leniently")
+}
+
+/// The camera of [`random_scene`]: from outside, the objects fill the view.
+pub const RANDOM_SCENE_VIEW: &str =
+    "v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 16 16";
+
 /// `x` rounded to a multiple of 1/256.
 fn q(x: f64) -> f64 {
     (x * 256.0).round() / 256.0

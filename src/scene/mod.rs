@@ -1,5 +1,5 @@
 //! Scenes: objects in file order, their materials, point lights, the
-//! background and the view, as NFF describes them (`nff.md`).
+//! background and the view, as NFF describes them (`docs/design/nff-and-camera.md`).
 //!
 //! Invariants: `objects`, `object_material` have the same length and an
 //! object's ordinal is its index (file order over `s`, `p`, `pp`, `c`); every
@@ -168,6 +168,13 @@ impl Scene {
         }
         counts
     }
+}
+
+/// An SPD scene shipped in `scenes/`, opened as the command line opens
+/// it: the unit tests' one loader of those scenes.
+#[cfg(test)]
+pub(crate) fn spd_scene(name: &str) -> Scene {
+    Scene::open(Path::new(name), &ParseOptions::default()).expect("the SPD scenes in scenes/ parse")
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! Parser for Eric Haines' Neutral File Format (NFF), the format of the
-//! Standard Procedural Databases (Haines 1987; `nff.md`).
+//! Standard Procedural Databases (Haines 1987; `docs/design/nff-and-camera.md`).
 //!
 //! The file is read as a stream of white-space separated tokens, newlines
 //! included (SPD writes on one line what the format describes on three), and

@@ -1,5 +1,6 @@
-//! Helpers shared by the test crates: running the `octobeam` binary, and the
-//! SPD scenes in `scenes/` (each test crate uses some of them).
+//! Helpers shared by the test crates: running the `octobeam` binary, the
+//! SPD scenes in `scenes/`, and the equivalence driver of primary
+//! visibility (each test crate uses some of them).
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -64,9 +65,42 @@ pub const SPD_SCENES: [&str; 8] = [
     "lattice-12",
 ];
 
-/// Loads `scenes/NAME.nff`.
+/// Loads `scenes/NAME.nff` as the command line opens it (the tests run in
+/// the package's root).
 pub fn load_spd(name: &str) -> octobeam::scene::Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.nff"));
-    octobeam::scene::Scene::load(&path, &octobeam::scene::ParseOptions::default())
+    octobeam::scene::Scene::open(Path::new(name), &Default::default())
         .expect("the SPD scenes in scenes/ parse")
+}
+
+/// Hits as bits: object and `t` to the bit.
+pub fn bits(hit: Option<octobeam::accel::Hit>) -> Option<(u32, u64)> {
+    hit.map(|h| (h.object, h.t.to_bits()))
+}
+
+/// The equivalence driver of primary visibility: `method`'s first hit of
+/// every sample of `grid`, traced tile by tile (tiles of `tile` pixels, as
+/// renders trace them), equals brute force's closest hit of the sample's
+/// own ray, object and `t` to the bit.
+pub fn assert_primary_exact(
+    scene: &octobeam::scene::Scene,
+    grid: &octobeam::sampling::SampleGrid,
+    method: &octobeam::method::Composed,
+    tile: u32,
+    what: &str,
+) {
+    use octobeam::accel::AccelSpec;
+    let brute = AccelSpec::Brute.build(&scene.objects);
+    let mut counters = Default::default();
+    let (tiles, _) = octobeam::render::trace_primary(grid, method, tile, false, false, &|| {});
+    for traced in tiles {
+        for ((a, b), &hit) in traced.tile.cells().zip(&traced.hits) {
+            let expected = brute.intersect(&grid.ray(a, b), &mut counters);
+            assert_eq!(
+                bits(hit),
+                bits(expected),
+                "{what}: {} sample ({a}, {b}): {hit:?}, brute force {expected:?}",
+                method.name()
+            );
+        }
+    }
 }

@@ -39,6 +39,16 @@ pub enum InsertionOrder {
     Shuffled { seed: u64 },
 }
 
+impl Default for InsertionOrder {
+    /// Shuffled with seed 1, as Goldsmith & Salmon advise: file order is a
+    /// little better on the small balls-4 but worse on teapot-6 and tetra-6,
+    /// and on the 600k spheres of balls-6 it builds a tree 9980 deep with 7
+    /// times the cost.
+    fn default() -> InsertionOrder {
+        InsertionOrder::Shuffled { seed: 1 }
+    }
+}
+
 /// What a child slot holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Target {

@@ -36,7 +36,7 @@ mod kay_kajiya;
 mod sah;
 
 pub use goldsmith_salmon::{GoldsmithSalmonBvh, InsertionOrder};
-pub use sah::SahBvh;
+pub use sah::{SahBvh, SahOptions};
 
 use super::Hit;
 use crate::geometry::Primitive;
@@ -376,36 +376,8 @@ mod tests {
     use crate::random::SplitMix64;
     use crate::scene::{nff, ParseOptions, Scene};
 
-    /// A scene of `n` random spheres and triangles, a third of them snapped
-    /// onto the planes x, y, z = 0.
-    pub(super) fn random_scene(seed: u64, n: usize) -> Scene {
-        let mut rng = SplitMix64(seed);
-        let mut text =
-            String::from("v from 0 -10 3 at 0 0 0 up 0 0 1 angle 45 hither 1 resolution 8 8\n");
-        for i in 0..n {
-            let mut c = rng.in_cube(4.0);
-            if i % 3 == 0 {
-                c = c.with_axis(i % 3, 0.0);
-            }
-            let r = 0.05 + rng.unit();
-            if i % 2 == 0 {
-                text += &format!("s {} {} {} {r}\n", c.x, c.y, c.z);
-            } else {
-                let (a, b) = (c + rng.in_cube(r), c + rng.in_cube(r));
-                text += &format!(
-                    "p 3\n{} {} {}\n{} {} {}\n{} {} {}\n",
-                    c.x, c.y, c.z, a.x, a.y, a.z, b.x, b.y, b.z
-                );
-            }
-        }
-        nff::parse(text.as_bytes(), "<test>", &ParseOptions::default()).expect("test scene parses")
-    }
-
-    pub(super) fn spd_scene(name: &str) -> Scene {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.nff"));
-        Scene::load(&path, &ParseOptions::default()).expect("SPD scene loads")
-    }
+    pub(super) use crate::scene::generate::random_scene;
+    pub(super) use crate::scene::spd_scene;
 
     #[test]
     fn box_test_agrees_with_aabb_slab() {

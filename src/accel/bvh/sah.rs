@@ -60,6 +60,19 @@ struct SahNode {
     count: u32,
 }
 
+/// The binned-SAH build's options.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SahOptions {
+    /// Bins per axis (clamped to `MIN_BINS..=MAX_BINS`; default 16).
+    pub bins: u32,
+}
+
+impl Default for SahOptions {
+    fn default() -> SahOptions {
+        SahOptions { bins: 16 }
+    }
+}
+
 /// A binned-SAH hierarchy over a scene's objects.
 pub struct SahBvh<'s> {
     objects: &'s [Primitive],

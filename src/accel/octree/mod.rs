@@ -18,8 +18,8 @@
 //! rounding of the test itself, so no cell within rounding of a surface point
 //! loses the object.
 //!
-//! Defaults, chosen by measurement (`/work/notes/issue3.md`,
-//! `bench/sweep_rule_*.py`): `octree-links` rendering balls-4, teapot-6,
+//! Defaults, chosen by measurement (`docs/design/defaults.md`,
+//! sweep `octree-rule` of `docs/bench/sweeps.sh`): `octree-links` rendering balls-4, teapot-6,
 //! gears-4 and paper-random at 512x512 with primary and shadow rays, one
 //! thread, for `max_objects` in {1, 2, 4, 8} and `max_depth` in
 //! {6, 8, 10, 12}; per rule the least process CPU time over several runs
@@ -47,16 +47,20 @@
 //! parent links are consistent.
 //!
 //! Traversals: [`LeafToLeaf`] (ray by ray, leaf to leaf, with the root,
-//! Samet or link neighbour finders) and [`Revelles`] (top-down parametric).
+//! Samet or link neighbour finders; resumable at any node through
+//! [`OctreeWalk`], as the beam tracer's hand-over needs) and [`Revelles`]
+//! (top-down parametric).
 
 mod neighbours;
 pub mod overlap;
 mod revelles;
 mod traversal;
+mod walk;
 
 pub use neighbours::{Face, NeighbourLinks};
 pub use revelles::Revelles;
 pub use traversal::{exit_face, LeafToLeaf, NeighbourFinder, RootDescent, SametParent};
+pub use walk::OctreeWalk;
 
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Ray, Vec3};
@@ -78,6 +82,10 @@ pub struct OctreeOptions {
     /// Keep an object only in the cells its surface meets, not every cell
     /// its bounding box overlaps.
     pub exact_overlap: bool,
+    /// Traversals test each object at most once per ray even when it sits
+    /// in several leaves (on by default, chosen by measurement: see
+    /// [`crate::accel::candidates`]).
+    pub mailbox: bool,
 }
 
 impl OctreeOptions {
@@ -92,6 +100,7 @@ impl Default for OctreeOptions {
             max_objects: 8,
             max_depth: 10,
             exact_overlap: false,
+            mailbox: true,
         }
     }
 }
@@ -496,6 +505,7 @@ mod tests {
                 max_objects: 2,
                 max_depth: 8,
                 exact_overlap: false,
+                ..OctreeOptions::default()
             },
         );
         tree.validate().unwrap();
@@ -516,6 +526,7 @@ mod tests {
                 max_objects: 1,
                 max_depth: 3,
                 exact_overlap: false,
+                ..OctreeOptions::default()
             },
         );
         let c = tree.root().centre;

@@ -165,7 +165,6 @@ mod tests {
     use crate::geometry::{Primitive, Sphere};
     use crate::math::Vec3;
     use crate::scene::generate::Generator;
-    use crate::scene::{ParseOptions, Scene};
 
     fn tree() -> Octree {
         // A cluster near one corner makes a deep, unbalanced tree.
@@ -190,6 +189,7 @@ mod tests {
                 max_objects: 2,
                 max_depth: 9,
                 exact_overlap: false,
+                ..OctreeOptions::default()
             },
         )
     }
@@ -246,8 +246,7 @@ mod tests {
                 check_neighbours(&tree, generator.name());
             }
         }
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/teapot-6.nff");
-        let scene = Scene::load(&path, &ParseOptions::default()).unwrap();
+        let scene = crate::scene::spd_scene("teapot-6");
         check_neighbours(
             &Octree::build(&scene.objects, OctreeOptions::default()),
             "teapot-6",

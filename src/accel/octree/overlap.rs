@@ -151,7 +151,6 @@ mod tests {
     use crate::accel::octree::{NodeId, Octree, OctreeOptions};
     use crate::math::Ray;
     use crate::scene::generate::Generator;
-    use crate::scene::{ParseOptions, Scene};
 
     /// Every leaf whose closed box holds `p`.
     fn leaves_holding(tree: &Octree, id: NodeId, p: Vec3, out: &mut Vec<NodeId>) {
@@ -176,6 +175,7 @@ mod tests {
             max_objects: 2,
             max_depth: 8,
             exact_overlap: true,
+            ..OctreeOptions::default()
         };
         let tree = Octree::build(objects, options);
         tree.validate_with(objects).unwrap();
@@ -218,9 +218,7 @@ mod tests {
             check_exact_tree(&scene.objects, 600, generator.name());
         }
         for name in ["gears-4", "teapot-6"] {
-            let path =
-                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.nff"));
-            let scene = Scene::load(&path, &ParseOptions::default()).unwrap();
+            let scene = crate::scene::spd_scene(name);
             check_exact_tree(&scene.objects, 40, name);
         }
     }

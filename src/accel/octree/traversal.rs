@@ -57,6 +57,19 @@ pub trait NeighbourFinder: Send + Sync {
         counters: &mut RayCounters,
     ) -> Option<NodeId>;
 
+    /// The equal-or-larger neighbour of `node` across `face`; `None` when
+    /// that face lies on the root's boundary.
+    fn neighbour(
+        &self,
+        tree: &Octree,
+        node: NodeId,
+        face: Face,
+        counters: &mut RayCounters,
+    ) -> Option<NodeId>;
+
+    /// The finder's name in reports and on the command line.
+    fn name(&self) -> &'static str;
+
     /// The method's name and what it adds to the structure report.
     fn report(&self) -> serde_json::Value;
 }
@@ -89,6 +102,20 @@ impl NeighbourFinder for RootDescent {
         Some(tree.descend(0, ray, t_exit, &mut counters.traversal_steps))
     }
 
+    fn neighbour(
+        &self,
+        tree: &Octree,
+        node: NodeId,
+        face: Face,
+        _counters: &mut RayCounters,
+    ) -> Option<NodeId> {
+        tree.neighbour_by_root_descent(node, face)
+    }
+
+    fn name(&self) -> &'static str {
+        "root"
+    }
+
     fn report(&self) -> serde_json::Value {
         serde_json::json!({ "neighbour_finder": "root descent (Glassner 1984)" })
     }
@@ -117,6 +144,20 @@ impl NeighbourFinder for SametParent {
         Some(tree.descend(neighbour, ray, t_exit, &mut counters.traversal_steps))
     }
 
+    fn neighbour(
+        &self,
+        tree: &Octree,
+        node: NodeId,
+        face: Face,
+        counters: &mut RayCounters,
+    ) -> Option<NodeId> {
+        tree.neighbour_samet(node, face, &mut counters.levels_climbed)
+    }
+
+    fn name(&self) -> &'static str {
+        "samet"
+    }
+
     fn report(&self) -> serde_json::Value {
         serde_json::json!({ "neighbour_finder": "common ancestor (Samet 1989)" })
     }
@@ -137,6 +178,20 @@ impl NeighbourFinder for NeighbourLinks {
         let neighbour = self.neighbour(leaf, face)?;
         counters.traversal_steps += 1;
         Some(tree.descend(neighbour, ray, t_exit, &mut counters.traversal_steps))
+    }
+
+    fn neighbour(
+        &self,
+        _tree: &Octree,
+        node: NodeId,
+        face: Face,
+        _counters: &mut RayCounters,
+    ) -> Option<NodeId> {
+        NeighbourLinks::neighbour(self, node, face)
+    }
+
+    fn name(&self) -> &'static str {
+        "links"
     }
 
     fn report(&self) -> serde_json::Value {
@@ -414,6 +469,7 @@ mod tests {
             max_objects: 2,
             max_depth: 6,
             exact_overlap: false,
+            ..OctreeOptions::default()
         };
         let tracer = LeafToLeaf::new(
             &objects,
