@@ -214,28 +214,30 @@ impl BuildArgs {
 
     /// The accelerator `kind` with the options given for it.
     fn accel(&self, kind: AccelKind) -> AccelSpec {
-        let octree = self.octree();
-        match kind {
-            AccelKind::Brute => AccelSpec::Brute,
-            AccelKind::OctreeRoot => AccelSpec::OctreeRoot(octree),
-            AccelKind::OctreeSamet => AccelSpec::OctreeSamet(octree),
-            AccelKind::OctreeLinks => AccelSpec::OctreeLinks(octree),
-            AccelKind::OctreeRevelles => AccelSpec::OctreeRevelles(octree),
-            AccelKind::Grid => AccelSpec::Grid(GridOptions {
-                resolution: self.grid_res,
-                lambda: self.grid_lambda,
-                mailbox: self.mailbox,
-            }),
-            AccelKind::BvhGs => AccelSpec::BvhGs(match self.insertion_order {
-                OrderArg::File => InsertionOrder::File,
-                OrderArg::Shuffled => InsertionOrder::Shuffled {
-                    seed: self.shuffle_seed,
-                },
-            }),
-            AccelKind::BvhSah => AccelSpec::BvhSah(SahOptions {
-                bins: self.sah_bins,
-            }),
+        let mut spec = AccelSpec::of(kind);
+        if let Some(octree) = spec.octree_mut() {
+            *octree = self.octree();
         }
+        match &mut spec {
+            AccelSpec::Grid(grid) => {
+                *grid = GridOptions {
+                    resolution: self.grid_res,
+                    lambda: self.grid_lambda,
+                    mailbox: self.mailbox,
+                }
+            }
+            AccelSpec::BvhGs(order) => {
+                *order = match self.insertion_order {
+                    OrderArg::File => InsertionOrder::File,
+                    OrderArg::Shuffled => InsertionOrder::Shuffled {
+                        seed: self.shuffle_seed,
+                    },
+                }
+            }
+            AccelSpec::BvhSah(sah) => sah.bins = self.sah_bins,
+            _ => {}
+        }
+        spec
     }
 
     /// The method `name` with the options given for its parts.

@@ -177,12 +177,16 @@ impl Method {
 
     /// Builds the method's structures over `objects`.
     pub fn build<'s>(&self, objects: &'s [Primitive]) -> Composed<'s> {
-        let beam = self.beam.map(|options| BeamTracer::new(objects, options));
-        let accel = (!self.accel_is_beam_walk()).then(|| self.accel.build(objects));
+        let parts = match self.beam {
+            None => Parts::Rays(self.accel.build(objects)),
+            Some(options) => Parts::Beam {
+                tracer: Box::new(BeamTracer::new(objects, options)),
+                accel: (!self.accel_is_beam_walk()).then(|| self.accel.build(objects)),
+            },
+        };
         Composed {
             name: self.name(),
-            beam,
-            accel,
+            parts,
         }
     }
 }
@@ -191,9 +195,18 @@ impl Method {
 /// [`PrimaryVisibility`]) and the accelerator for the other rays.
 pub struct Composed<'s> {
     name: MethodName,
-    beam: Option<BeamTracer<'s>>,
-    /// `None` when the beams' octree walk serves as the accelerator.
-    accel: Option<Box<dyn Accelerator + 's>>,
+    parts: Parts<'s>,
+}
+
+enum Parts<'s> {
+    /// Every ray through one accelerator.
+    Rays(Box<dyn Accelerator + 's>),
+    /// Beams, and an accelerator for the other rays: `None` when the beams'
+    /// own octree walk serves as that accelerator.
+    Beam {
+        tracer: Box<BeamTracer<'s>>,
+        accel: Option<Box<dyn Accelerator + 's>>,
+    },
 }
 
 impl<'s> Composed<'s> {
@@ -203,16 +216,24 @@ impl<'s> Composed<'s> {
 
     /// The accelerator of every ray the primary stage does not trace.
     pub fn accel(&self) -> &dyn Accelerator {
-        match (&self.accel, &self.beam) {
-            (Some(accel), _) => &**accel,
-            (None, Some(beam)) => beam.walk(),
-            (None, None) => unreachable!("a method without beams builds its accelerator"),
+        match &self.parts {
+            Parts::Rays(accel)
+            | Parts::Beam {
+                accel: Some(accel), ..
+            } => &**accel,
+            Parts::Beam {
+                tracer,
+                accel: None,
+            } => tracer.walk(),
         }
     }
 
     /// The beam tracer, when primary rays go in beams.
     pub fn beam(&self) -> Option<&BeamTracer<'s>> {
-        self.beam.as_ref()
+        match &self.parts {
+            Parts::Rays(_) => None,
+            Parts::Beam { tracer, .. } => Some(tracer),
+        }
     }
 
     /// The structure report of `octobeam stats`: the accelerator's, with
@@ -225,9 +246,9 @@ impl<'s> Composed<'s> {
         let accel_bytes = bytes_of(&report);
         if let Some(map) = report.as_object_mut() {
             map.insert("method".into(), json!(self.name.to_string()));
-            if let Some(beam) = &self.beam {
-                let beam_report = beam.structure();
-                let shared = self.accel.is_none();
+            if let Parts::Beam { tracer, accel } = &self.parts {
+                let beam_report = tracer.structure();
+                let shared = accel.is_none();
                 let total = bytes_of(&beam_report) + if shared { 0 } else { accel_bytes };
                 map.insert("accel_bytes".into(), json!(accel_bytes));
                 map.insert("accel_is_beam_walk".into(), json!(shared));
@@ -248,12 +269,11 @@ impl PrimaryVisibility for Composed<'_> {
         stats: &mut TraceStats,
         traces: Option<&mut [SampleTrace]>,
     ) {
-        match &self.beam {
-            Some(beam) => beam.first_hits(grid, tile, hits, stats, traces),
-            None => RayByRay {
-                accel: self.accel(),
+        match &self.parts {
+            Parts::Beam { tracer, .. } => tracer.first_hits(grid, tile, hits, stats, traces),
+            Parts::Rays(accel) => {
+                RayByRay { accel: &**accel }.first_hits(grid, tile, hits, stats, traces)
             }
-            .first_hits(grid, tile, hits, stats, traces),
         }
     }
 }

@@ -97,16 +97,20 @@ fn configs() -> Vec<(String, AccelSpec)> {
 /// The generic driver of the ray-by-ray queries: for every configuration,
 /// every ray's closest hit and occlusion answer equal brute force's.
 fn assert_matches_brute(scene: &Scene, rays: &[Ray], what: &str) {
-    let brute = AccelSpec::Brute.build(&scene.objects);
-    let mut c = RayCounters::default();
-    let expected: Vec<(Option<Hit>, bool)> = rays
-        .iter()
-        .map(|r| (brute.intersect(r, &mut c), brute.occluded(r, &mut c)))
-        .collect();
+    let expected = brute_answers(scene, rays);
     for (name, spec) in configs() {
         let method = spec.build(&scene.objects);
         check_method(&*method, rays, &expected, &format!("{what}, {name}"));
     }
+}
+
+/// Brute force's closest hit and occlusion answer for each ray.
+fn brute_answers(scene: &Scene, rays: &[Ray]) -> Vec<(Option<Hit>, bool)> {
+    let brute = AccelSpec::Brute.build(&scene.objects);
+    let mut c = RayCounters::default();
+    rays.iter()
+        .map(|r| (brute.intersect(r, &mut c), brute.occluded(r, &mut c)))
+        .collect()
 }
 
 fn check_method(
@@ -157,12 +161,7 @@ fn composed_methods() -> Vec<Method> {
 /// closest hits and occlusion of `rays` through its accelerator (the beams'
 /// walk where it serves), equal brute force's.
 fn assert_methods_match_brute(scene: &Scene, grid: &SampleGrid, rays: &[Ray], what: &str) {
-    let brute = AccelSpec::Brute.build(&scene.objects);
-    let mut c = RayCounters::default();
-    let expected: Vec<(Option<Hit>, bool)> = rays
-        .iter()
-        .map(|r| (brute.intersect(r, &mut c), brute.occluded(r, &mut c)))
-        .collect();
+    let expected = brute_answers(scene, rays);
     for method in composed_methods() {
         let built = method.build(&scene.objects);
         let what = format!(

@@ -1,7 +1,8 @@
 //! The library's modules form layers: each top-level module of `src/`
 //! imports (`crate::NAME`) only modules below it, so the import graph has
-//! no cycle. Test code (`#[cfg(test)]` modules) is left out: a unit test may
-//! use anything. The binary (`src/main.rs`) stands above everything.
+//! no cycle. Test code (`#[cfg(test)]` modules) is left out, since a unit
+//! test may use anything, and so are comments (doc links are no imports).
+//! The binary (`src/main.rs`) stands above everything.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -38,7 +39,15 @@ fn import_graph() -> BTreeMap<String, BTreeSet<String>> {
             continue;
         };
         let text = std::fs::read_to_string(&file).unwrap();
-        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        // Code only: test modules and comments (doc links) left out.
+        let code: String = text
+            .split("#[cfg(test)]")
+            .next()
+            .unwrap_or("")
+            .lines()
+            .map(|line| line.split("//").next().unwrap_or(""))
+            .collect::<Vec<_>>()
+            .join("\n");
         let imports = graph.entry(module.clone()).or_default();
         for (at, _) in code.match_indices("crate::") {
             let name: String = code[at + "crate::".len()..]

@@ -10,7 +10,7 @@ cargo build --release
 ./target/release/octobeam bench --out docs/bench "$@"
 ./target/release/octobeam bench --primary-only --out docs/bench/primary-only "$@"
 ./target/release/octobeam bench --primary-only --spp 1,4,16 --resolutions 320x200,640x480 \
-    --accels bvh-gs,octree-samet,octree-links,beam,bvh-sah --out docs/bench/spp "$@"
+    --methods bvh-gs,octree-samet,octree-links,beam,bvh-sah --out docs/bench/spp "$@"
 ./target/release/octobeam bench --primary-only --scenes paper-random,paper-cluster,balls-4,teapot-6 \
-    --accels octree-links,bvh-sah,beam --resolutions 320x200,640x480,1280x1024 --spp 1,4,16 \
+    --methods octree-links,bvh-sah,beam --resolutions 320x200,640x480,1280x1024 --spp 1,4,16 \
     --repeats 3 --out docs/bench/beam "$@"
