@@ -7,8 +7,9 @@
 //!
 //! Module map, in layers: each module imports only from those above it
 //! (checked by `tests/layers.rs`).
-//! - [`math`], [`random`], [`stats`]: vectors, rays and boxes; the seeded
-//!   generator; per-thread counters.
+//! - [`math`], [`random`], [`stats`], [`limits`], [`output`]: vectors,
+//!   rays and boxes; the seeded generator; per-thread counters; the caps on
+//!   every size a user gives; atomic file output.
 //! - [`geometry`]: the NFF primitives and their intersection routines.
 //! - [`scene`]: scenes, the exact NFF camera, the NFF parser, generators.
 //! - [`sampling`]: the sample lattice of an image and its tiles.
@@ -38,8 +39,10 @@ pub mod beam;
 pub mod bench;
 pub mod geometry;
 pub mod hits;
+pub mod limits;
 pub mod math;
 pub mod method;
+pub mod output;
 pub mod random;
 pub mod render;
 pub mod sampling;

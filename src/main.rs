@@ -7,7 +7,9 @@ use octobeam::accel::octree::OctreeOptions;
 use octobeam::accel::{AccelKind, AccelSpec, InsertionOrder, SahOptions};
 use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::bench::{self, Bench, BenchConfig, BenchProgress, Provenance};
+use octobeam::limits::{self, MemoryLimit};
 use octobeam::method::{Method, MethodName, PrimaryKind};
+use octobeam::output;
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::generate::{Generator, DEFAULT_SEED};
 use octobeam::scene::nff::MAX_RESOLUTION;
@@ -17,7 +19,7 @@ use std::error::Error;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 #[derive(Parser)]
@@ -56,12 +58,38 @@ struct SceneArgs {
 }
 
 #[derive(Args)]
+struct MemoryArgs {
+    /// Refuse work whose estimated memory exceeds this many bytes (K, M, G
+    /// or T for powers of 1024) [default: three quarters of the available
+    /// memory].
+    #[arg(long, value_name = "BYTES", value_parser = parse_memory)]
+    memory_limit: Option<u64>,
+}
+
+impl MemoryArgs {
+    fn limit(&self) -> MemoryLimit {
+        match self.memory_limit {
+            Some(bytes) => MemoryLimit {
+                bytes,
+                origin: "--memory-limit",
+            },
+            None => limits::default_memory_limit(),
+        }
+    }
+}
+
+fn parse_memory(s: &str) -> Result<u64, String> {
+    limits::parse_bytes(s)
+        .ok_or_else(|| format!("expected a positive size in bytes such as 512M or 8G, found '{s}'"))
+}
+
+#[derive(Args)]
 struct ResolutionArgs {
     /// Image width in pixels (default: the scene's).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SIDE as i64))]
     width: Option<u32>,
     /// Image height in pixels (default: the scene's).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SIDE as i64))]
     height: Option<u32>,
 }
 
@@ -139,8 +167,8 @@ impl MethodArgs {
 struct BuildArgs {
     /// Octree: a node with at most this many objects becomes a leaf
     /// [default: 8; bench: 2, the paper's rule, on the paper's scenes].
-    #[arg(long)]
-    max_objects: Option<usize>,
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=u32::MAX as i64))]
+    max_objects: Option<u64>,
     /// Octree: a node at this depth becomes a leaf (root depth 0).
     #[arg(long, default_value_t = OctreeOptions::default().max_depth,
           value_parser = clap::value_parser!(u32).range(0..=OctreeOptions::DEPTH_LIMIT as i64))]
@@ -205,7 +233,7 @@ impl BuildArgs {
         OctreeOptions {
             max_objects: self
                 .max_objects
-                .unwrap_or(OctreeOptions::default().max_objects),
+                .map_or(OctreeOptions::default().max_objects, |n| n as usize),
             max_depth: self.octree_max_depth,
             exact_overlap: self.exact_overlap,
             mailbox: self.mailbox,
@@ -310,13 +338,13 @@ struct RenderArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Longest chain of rays, primary ray included.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DEPTH as i64))]
     max_depth: u32,
     /// Worker threads (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_THREADS as i64))]
     threads: Option<u32>,
     /// Screen tile side in pixels.
-    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
     tile: u32,
     /// Print counters and phase times as JSON on stdout.
     #[arg(long)]
@@ -325,6 +353,8 @@ struct RenderArgs {
     /// heat map of each sample's intersection tests plus traversal steps.
     #[arg(long, value_enum)]
     show: Option<octobeam::render::show::Show>,
+    #[command(flatten)]
+    memory: MemoryArgs,
     #[command(flatten)]
     scene_args: SceneArgs,
 }
@@ -344,6 +374,8 @@ struct HitsArgs {
     /// Print only the number of rays that hit.
     #[arg(long)]
     summary: bool,
+    #[command(flatten)]
+    memory: MemoryArgs,
     #[command(flatten)]
     scene_args: SceneArgs,
 }
@@ -406,7 +438,7 @@ struct BenchArgs {
     #[arg(long, value_delimiter = ',', value_name = "N,...", value_parser = parse_spp)]
     spp: Option<Vec<u32>>,
     /// Worker threads (one by default, for fair timing).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_THREADS as i64))]
     threads: u32,
     /// Timed runs of each cell; the tables keep median, min and max
     /// [default: 5; with --quick 1].
@@ -428,13 +460,15 @@ struct BenchArgs {
     #[arg(long, default_value_t = bench::DEFAULT_BRUTE_LIMIT, value_parser = parse_positive)]
     brute_limit: f64,
     /// Longest chain of rays, primary ray included.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DEPTH as i64))]
     max_depth: u32,
     /// Screen tile side in pixels.
-    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
     tile: u32,
     #[command(flatten)]
     build: BuildArgs,
+    #[command(flatten)]
+    memory: MemoryArgs,
     #[command(flatten)]
     scene_args: SceneArgs,
 }
@@ -468,7 +502,9 @@ fn parse_positive(s: &str) -> Result<f64, String> {
 fn parse_spp(s: &str) -> Result<u32, String> {
     let n: u32 = s
         .parse()
-        .map_err(|_| format!("expected a square number, found '{s}'"))?;
+        .ok()
+        .filter(|&n| n <= limits::MAX_SPP)
+        .ok_or_else(|| format!("expected a square number of samples from 1 to {}, found '{s}'", limits::MAX_SPP))?;
     if !bench::is_square(n) {
         return Err(format!(
             "expected a square number of samples (1, 4, 9, 16, ...), found {n}"
@@ -479,6 +515,13 @@ fn parse_spp(s: &str) -> Result<u32, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C: remove the files being written (their targets are untouched,
+    // see `octobeam::output`), then exit as an interrupted process does.
+    let _ = ctrlc::set_handler(|| {
+        output::remove_pending();
+        eprintln!("interrupted");
+        std::process::exit(130);
+    });
     let result = match cli.command {
         Command::Render(args) => run_render(args),
         Command::Hits(args) => run_hits(args),
@@ -531,9 +574,13 @@ fn resolution(scene: &Scene, args: &ResolutionArgs) -> (u32, u32) {
 }
 
 fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Box<dyn Error>> {
-    Ok(rayon::ThreadPoolBuilder::new()
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0) as usize)
-        .build()?)
+        .build()
+        .map_err(|e| {
+            let n = threads.map_or("the".to_string(), |n| n.to_string());
+            format!("cannot start {n} worker threads: {e}").into()
+        })
 }
 
 /// A progress bar on stderr that appears only when stderr is a terminal and
@@ -542,7 +589,13 @@ struct Progress {
     bar: ProgressBar,
     start: Instant,
     shown: AtomicBool,
+    /// When stderr is not a terminal: the second of the last progress line.
+    last_line: AtomicU64,
 }
+
+/// Seconds between progress lines when stderr is not a terminal (the first
+/// after as long).
+const LINE_EVERY: u64 = 10;
 
 impl Progress {
     /// A bar of `units` with an indicatif `template`.
@@ -556,14 +609,30 @@ impl Progress {
             bar,
             start: Instant::now(),
             shown: AtomicBool::new(false),
+            last_line: AtomicU64::new(0),
         }
     }
 
     fn advance(&self, units: u64) {
         self.bar.inc(units);
+        if !std::io::stderr().is_terminal() {
+            // A line every LINE_EVERY seconds, for logs and batch jobs.
+            let seconds = self.start.elapsed().as_secs();
+            let last = self.last_line.load(Ordering::Relaxed);
+            if seconds >= last + LINE_EVERY
+                && self
+                    .last_line
+                    .compare_exchange(last, seconds, Ordering::Relaxed, Ordering::Relaxed)
+                    .is_ok()
+            {
+                let (done, all) = (self.bar.position(), self.bar.length().unwrap_or(0));
+                let percent = 100 * done / all.max(1);
+                eprintln!("{}: {percent}% ({done} of {all}), {seconds} s so far", self.bar.message());
+            }
+            return;
+        }
         if !self.shown.load(Ordering::Relaxed)
             && self.start.elapsed().as_secs_f64() > 1.0
-            && std::io::stderr().is_terminal()
             && !self.shown.swap(true, Ordering::Relaxed)
         {
             self.bar.set_draw_target(ProgressDrawTarget::stderr());
@@ -587,6 +656,8 @@ fn run_render(args: RenderArgs) -> CliResult {
         show: args.show,
         time_phases: args.stats,
     };
+    settings.check(&args.memory.limit())?;
+    refuse_to_overwrite(&args.output, args.scene.as_deref())?;
     let grid = settings.sample_grid(&scene)?;
     let method = args.method.method()?;
     let pool = thread_pool(args.threads)?;
@@ -651,15 +722,23 @@ fn run_render(args: RenderArgs) -> CliResult {
 fn run_hits(args: HitsArgs) -> CliResult {
     let scene = load_scene(Some(&args.scene), &args.scene_args)?;
     let (width, height) = resolution(&scene, &args.resolution);
-    let camera = Camera::new(&scene.view, width, height)?;
-    let grid = octobeam::sampling::SampleGrid::new(camera, 1, None);
+    let settings = RenderSettings {
+        width,
+        height,
+        ..RenderSettings::for_scene(&scene)
+    };
+    settings.check(&args.memory.limit())?;
+    if let Some(path) = &args.output {
+        refuse_to_overwrite(path, Some(&args.scene))?;
+    }
+    let grid = settings.sample_grid(&scene)?;
     let method = args.method.method()?.build(&scene.objects);
     let hits = octobeam::hits::pixel_hits(&grid, &method);
     if args.summary {
         print_line(&hits.iter().filter(|h| h.is_some()).count().to_string())?;
     }
     if let Some(path) = &args.output {
-        std::fs::write(path, octobeam::hits::encode(width, height, &hits))
+        output::write_bytes(path, &octobeam::hits::encode(width, height, &hits))
             .map_err(|e| format!("{}: cannot write the dump: {e}", path.display()))?;
     }
     Ok(())
@@ -716,7 +795,7 @@ fn run_stats(args: StatsArgs) -> CliResult {
 fn run_gen(args: GenArgs) -> CliResult {
     let text = args.generator.nff(args.seed);
     match &args.output {
-        Some(path) => std::fs::write(path, text)
+        Some(path) => output::write_bytes(path, text.as_bytes())
             .map_err(|e| format!("{}: cannot write the scene: {e}", path.display()).into()),
         None => print_line(text.trim_end()),
     }
@@ -754,6 +833,7 @@ fn run_bench(args: BenchArgs) -> CliResult {
     config.brute_limit = args.brute_limit;
     config.max_depth = args.max_depth;
     config.tile_pixels = args.tile;
+    config.memory_limit = args.memory.limit();
     config.paper_octree_rule = args.build.max_objects.is_none();
     config.parse = args.scene_args.parse_options();
     config.provenance = Provenance {
@@ -764,8 +844,6 @@ fn run_bench(args: BenchArgs) -> CliResult {
     for s in bench.scenes() {
         print_warnings(&s.scene);
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| format!("{}: cannot create the directory: {e}", args.out.display()))?;
     let progress = (!args.quiet).then(|| {
         Progress::new(
             0,
@@ -789,8 +867,13 @@ fn run_bench(args: BenchArgs) -> CliResult {
     if let Some(progress) = progress {
         progress.bar.finish_and_clear();
     }
-    let mut written = bench::report::write_tables(&args.out, &results)?;
-    written.extend(bench::plot::write_plots(&args.out, &results)?);
+    // Every table and figure, or none: written aside, then moved in.
+    let ((), written) = output::write_files_into(&args.out, |dir| -> Result<(), Box<dyn Error>> {
+        bench::report::write_tables(dir, &results)?;
+        bench::plot::write_plots(dir, &results)?;
+        Ok(())
+    })
+    .map_err(|e| format!("{}: cannot write the results: {e}", args.out.display()))?;
     if !args.quiet {
         for row in &results.rows {
             if let bench::Outcome::Skipped(reason) = &row.outcome {
@@ -857,13 +940,41 @@ fn source_revision() -> Option<String> {
     })
 }
 
-/// Prints a line on stdout; a closed pipe (`octobeam ... | head`) is not an error.
+/// Prints a line on stdout; a closed pipe (`octobeam ... | head`) is not an
+/// error, but a closed or failing standard output is (Rust's standard
+/// output silently drops writes to a closed descriptor, so that is asked
+/// first).
 fn print_line(text: &str) -> CliResult {
     use std::io::Write;
-    match writeln!(std::io::stdout().lock(), "{text}") {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        other => Ok(other?),
+    use std::os::fd::AsFd;
+    let stdout = std::io::stdout();
+    if let Err(e) = stdout.as_fd().try_clone_to_owned() {
+        return Err(format!("cannot write to the standard output: {e}").into());
     }
+    let mut out = stdout.lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(format!("cannot write to the standard output: {e}").into()),
+        Ok(()) => Ok(()),
+    }
+}
+
+/// Refuses an output path that is the scene file itself.
+fn refuse_to_overwrite(output: &Path, scene: Option<&Path>) -> CliResult {
+    let same = scene.is_some_and(|scene| {
+        match (std::fs::canonicalize(output), std::fs::canonicalize(scene)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        }
+    });
+    if same {
+        return Err(format!(
+            "{}: is the scene being read; refusing to overwrite it (choose another -o)",
+            output.display()
+        )
+        .into());
+    }
+    Ok(())
 }
 
 fn print_json(value: &serde_json::Value) -> CliResult {

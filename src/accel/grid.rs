@@ -43,6 +43,11 @@ pub const DEFAULT_LAMBDA: f64 = 4.0;
 /// The most cells a grid may have; finer resolutions are scaled down.
 pub const MAX_CELLS: u64 = 1 << 24;
 
+/// The most object references per object (plus a floor of 2^20): where
+/// large objects would fill more, the resolution is halved until they fit,
+/// so no scene can make the grid outgrow memory.
+pub const MAX_REFS_PER_OBJECT: u64 = 64;
+
 /// The grid's build options.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GridOptions {
@@ -78,6 +83,8 @@ pub struct Grid<'s> {
     object_bounds: Vec<Aabb>,
     lambda: Option<f64>,
     mailbox: bool,
+    /// Times the resolution was halved to keep the references within budget.
+    coarsened: u32,
 }
 
 /// The cells per axis for about `lambda * objects` cells over a box of
@@ -142,11 +149,32 @@ impl<'s> Grid<'s> {
         } = options;
         let grown = GrownBounds::new(objects);
         let bounds = grown.root;
-        let res = match resolution {
+        let mut res = match resolution {
             Some(r) => clamp_resolution(r),
             None => auto_resolution(bounds.extent(), objects.len(), lambda),
         }
         .map(|n| n as usize);
+        let max_refs = (objects.len() as u64)
+            .saturating_mul(MAX_REFS_PER_OBJECT)
+            .saturating_add(1 << 20)
+            .min(u32::MAX as u64);
+        let mut coarsened = 0;
+        loop {
+            let mut grid = Grid::empty(objects, &grown, res, mailbox);
+            grid.lambda = resolution.is_none().then_some(lambda);
+            grid.coarsened = coarsened;
+            // One cell holds each object once: always within the budget.
+            if grid.assign(max_refs) || res == [1, 1, 1] {
+                return grid;
+            }
+            res = res.map(|n| (n / 2).max(1));
+            coarsened += 1;
+        }
+    }
+
+    /// A grid of `res` cells per axis over `grown.root`, no object assigned.
+    fn empty(objects: &'s [Primitive], grown: &GrownBounds, res: [usize; 3], mailbox: bool) -> Grid<'s> {
+        let bounds = grown.root;
         let planes: [Vec<f64>; 3] = std::array::from_fn(|a| {
             let (lo, hi, n) = (bounds.min[a], bounds.max[a], res[a]);
             (0..=n)
@@ -157,28 +185,36 @@ impl<'s> Grid<'s> {
                 })
                 .collect()
         });
-        let mut grid = Grid {
+        Grid {
             objects,
             bounds,
             resolution: res,
             planes,
             cell_start: vec![0; res[0] * res[1] * res[2] + 1],
             refs: Vec::new(),
-            object_bounds: grown.objects,
-            lambda: resolution.is_none().then_some(lambda),
+            object_bounds: grown.objects.clone(),
+            lambda: None,
             mailbox,
-        };
-        grid.assign();
-        grid
+            coarsened: 0,
+        }
     }
 
-    /// The cells of every object (a counting sort: counts, prefix sums, fill).
-    fn assign(&mut self) {
+    /// The cells of every object (a counting sort: counts, prefix sums,
+    /// fill); `false`, with nothing assigned, when that would take more than
+    /// `max_refs` references.
+    fn assign(&mut self, max_refs: u64) -> bool {
         let ranges: Vec<[(usize, usize); 3]> = self
             .object_bounds
             .iter()
             .map(|b| std::array::from_fn(|a| self.cell_range(a, b.min[a], b.max[a])))
             .collect();
+        let total: u64 = ranges
+            .iter()
+            .map(|r| r.iter().map(|&(a, b)| (b - a + 1) as u64).product::<u64>())
+            .sum();
+        if total > max_refs {
+            return false;
+        }
         let mut counts = vec![0u32; self.cell_start.len()];
         for r in &ranges {
             self.for_cells(r, |cell| counts[cell + 1] += 1);
@@ -197,6 +233,7 @@ impl<'s> Grid<'s> {
             });
         }
         self.refs = refs;
+        true
     }
 
     fn for_cells(&self, r: &[(usize, usize); 3], mut f: impl FnMut(usize)) {
@@ -397,6 +434,7 @@ impl Accelerator for Grid<'_> {
             "empty_cells": empty,
             "lambda": self.lambda,
             "object_refs": self.refs.len(),
+            "resolution_halved_for_refs": self.coarsened,
             "mailbox": self.mailbox,
             "bytes": self.bytes(),
         })

@@ -37,7 +37,9 @@ use crate::method::{Method, MethodName};
 use crate::render::{count_primary, render, RenderSettings};
 use crate::sampling::SampleGrid;
 use crate::scene::generate::Generator;
-use crate::scene::{CameraError, ParseOptions, Scene, SceneError};
+use crate::limits::{LimitError, MemoryLimit};
+use crate::render::RenderError;
+use crate::scene::{ParseOptions, Scene, SceneError};
 use crate::stats::TraceStats;
 use serde::Serialize;
 use std::path::Path;
@@ -120,6 +122,8 @@ pub struct BenchConfig {
     pub max_depth: u32,
     /// Side of a screen tile in pixels.
     pub tile_pixels: u32,
+    /// The memory a cell's render may hold.
+    pub memory_limit: MemoryLimit,
     /// How the run was asked for, recorded with the results.
     pub provenance: Provenance,
 }
@@ -155,6 +159,7 @@ impl BenchConfig {
             parse: ParseOptions::default(),
             max_depth: 5,
             tile_pixels: 16,
+            memory_limit: crate::limits::default_memory_limit(),
             provenance: Provenance::default(),
         }
     }
@@ -190,7 +195,9 @@ pub enum BenchError {
     #[error(transparent)]
     Scene(#[from] SceneError),
     #[error("{scene}: {source}")]
-    Camera { scene: String, source: CameraError },
+    Render { scene: String, source: RenderError },
+    #[error("{cell}: {source}")]
+    Limit { cell: String, source: LimitError },
     #[error("cannot start the worker threads: {0}")]
     Threads(#[from] rayon::ThreadPoolBuildError),
     #[error("{path}: cannot write: {source}")]
@@ -458,7 +465,26 @@ impl Bench {
                 })
             })
             .collect::<Result<Vec<_>, BenchError>>()?;
-        Ok(Bench { config, scenes })
+        let bench = Bench { config, scenes };
+        // Every cell within the limits before anything runs; primary
+        // visibility alone keeps no sample beyond a tile.
+        let memory = match bench.config.primary_only {
+            true => MemoryLimit::NONE,
+            false => bench.config.memory_limit,
+        };
+        for cell in bench.cells() {
+            let settings = bench.settings(&cell);
+            settings
+                .check(&memory)
+                .map_err(|source| BenchError::Limit {
+                    cell: format!(
+                        "{} {}x{} spp {}",
+                        bench.scenes[cell.scene].spec, cell.width, cell.height, cell.spp
+                    ),
+                    source,
+                })?;
+        }
+        Ok(bench)
     }
 
     pub fn config(&self) -> &BenchConfig {
@@ -574,7 +600,7 @@ impl Bench {
             };
             let run = pool
                 .install(|| self.run_once(&bench_scene.scene, method, &settings, grid))
-                .map_err(|source| BenchError::Camera {
+                .map_err(|source| BenchError::Render {
                     scene: bench_scene.spec.clone(),
                     source,
                 })?;
@@ -634,10 +660,9 @@ impl Bench {
         }
     }
 
-    /// The render settings and sample grid of `cell`.
-    fn prepare(&self, cell: &Cell) -> Result<(RenderSettings, SampleGrid), BenchError> {
-        let bench_scene = &self.scenes[cell.scene];
-        let settings = RenderSettings {
+    /// The render settings of `cell`.
+    fn settings(&self, cell: &Cell) -> RenderSettings {
+        RenderSettings {
             width: cell.width,
             height: cell.height,
             spp: cell.spp,
@@ -646,11 +671,17 @@ impl Bench {
             tile_pixels: self.config.tile_pixels,
             show: None,
             time_phases: false,
-        };
+        }
+    }
+
+    /// The render settings and sample grid of `cell`.
+    fn prepare(&self, cell: &Cell) -> Result<(RenderSettings, SampleGrid), BenchError> {
+        let bench_scene = &self.scenes[cell.scene];
+        let settings = self.settings(cell);
         let grid =
             settings
                 .sample_grid(&bench_scene.scene)
-                .map_err(|source| BenchError::Camera {
+                .map_err(|source| BenchError::Render {
                     scene: bench_scene.spec.clone(),
                     source,
                 })?;
@@ -664,7 +695,7 @@ impl Bench {
         method: &Method,
         settings: &RenderSettings,
         grid: &SampleGrid,
-    ) -> Result<Run, CameraError> {
+    ) -> Result<Run, RenderError> {
         let start = Instant::now();
         let built = method.build(&scene.objects);
         let build = start.elapsed().as_secs_f64();

@@ -33,7 +33,11 @@ pub struct Polygon {
 /// Why a polygon could not be built.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PolygonDefect {
+    /// All vertices on one line (or one point).
     ZeroArea,
+    /// Vertices that span a plane, around an outline that crosses itself so
+    /// that its loops cancel (a symmetric bow-tie): no normal can be had.
+    SelfIntersecting,
     ZeroVertexNormal,
 }
 
@@ -48,7 +52,20 @@ impl Polygon {
         let bounds = Aabb::from_points(vertices.iter().copied());
         let scale = bounds.diagonal();
         if vertices.len() < 3 || newell.length() <= 1e-12 * scale * scale || !newell.is_finite() {
-            return Err(PolygonDefect::ZeroArea);
+            // Off the line from the first vertex to the farthest one?
+            let first = vertices.first().copied().unwrap_or(Vec3::ZERO);
+            let far = vertices
+                .iter()
+                .map(|&v| v - first)
+                .fold(Vec3::ZERO, |a, d| if d.length() > a.length() { d } else { a });
+            let spans_a_plane = vertices
+                .iter()
+                .any(|&v| (v - first).cross(far).length() > 1e-12 * scale * scale);
+            return Err(if vertices.len() >= 4 && spans_a_plane && newell.is_finite() {
+                PolygonDefect::SelfIntersecting
+            } else {
+                PolygonDefect::ZeroArea
+            });
         }
         let normal = newell.normalize();
         let drop = normal.dominant_axis();

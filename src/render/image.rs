@@ -5,6 +5,7 @@
 //! tagged sRGB so viewers show it as the classic renderers did.
 
 use crate::math::Vec3;
+use crate::output;
 use std::io::Write;
 use std::path::Path;
 
@@ -49,36 +50,46 @@ impl Image {
             .collect()
     }
 
-    /// Writes PPM when `path` ends in `.ppm`, PNG otherwise.
+    /// Writes PPM when `path` ends in `.ppm`, PNG otherwise, atomically
+    /// ([`crate::output`]): on any error a previous file at `path` stays.
     pub fn save(&self, path: &Path) -> Result<(), ImageError> {
         let name = path.display().to_string();
-        let io = |source| ImageError::Io {
-            path: name.clone(),
-            source,
-        };
-        let file = std::fs::File::create(path).map_err(io)?;
-        let mut out = std::io::BufWriter::new(file);
         let is_ppm = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("ppm"));
-        if is_ppm {
-            write!(out, "P6\n{} {}\n255\n", self.width, self.height).map_err(io)?;
-            out.write_all(&self.to_rgb8()).map_err(io)?;
-        } else {
-            let png_error = |source| ImageError::Png {
-                path: name.clone(),
-                source,
-            };
-            let mut encoder = png::Encoder::new(&mut out, self.width, self.height);
-            encoder.set_color(png::ColorType::Rgb);
-            encoder.set_depth(png::BitDepth::Eight);
-            encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-            let mut writer = encoder.write_header().map_err(png_error)?;
-            writer
-                .write_image_data(&self.to_rgb8())
-                .map_err(png_error)?;
-            writer.finish().map_err(png_error)?;
+        let mut png_error = None;
+        let written = output::write_file(path, |out| {
+            if is_ppm {
+                write!(out, "P6\n{} {}\n255\n", self.width, self.height)?;
+                return out.write_all(&self.to_rgb8());
+            }
+            self.encode_png(out).map_err(|e| {
+                // The encoder's own error, kept for the message; an I/O
+                // error inside it is the writer's.
+                let io = match &e {
+                    png::EncodingError::IoError(io) => std::io::Error::new(io.kind(), io.to_string()),
+                    _ => std::io::Error::other("PNG encoding failed"),
+                };
+                png_error = Some(e);
+                io
+            })
+        });
+        match (written, png_error) {
+            (Ok(()), _) => Ok(()),
+            (Err(source), None | Some(png::EncodingError::IoError(_))) => {
+                Err(ImageError::Io { path: name, source })
+            }
+            (Err(_), Some(source)) => Err(ImageError::Png { path: name, source }),
         }
-        out.flush().map_err(io)
+    }
+
+    fn encode_png(&self, out: &mut impl Write) -> Result<(), png::EncodingError> {
+        let mut encoder = png::Encoder::new(out, self.width, self.height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(&self.to_rgb8())?;
+        writer.finish()
     }
 }

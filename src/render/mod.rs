@@ -12,6 +12,7 @@ pub mod whitted;
 use crate::accel::{Accelerator, Hit};
 use crate::math::Vec3;
 use crate::sampling::{SampleGrid, Tile};
+use crate::limits::{self, LimitError, MemoryLimit};
 use crate::scene::{Camera, CameraError, Scene};
 use crate::stats::TraceStats;
 use crate::visibility::{PrimaryVisibility, SampleTrace};
@@ -54,10 +55,46 @@ impl RenderSettings {
         }
     }
 
-    pub fn sample_grid(&self, scene: &Scene) -> Result<SampleGrid, CameraError> {
+    /// Checks every size against [`crate::limits`], and the memory the
+    /// render would hold against `memory`.
+    pub fn check(&self, memory: &MemoryLimit) -> Result<(), LimitError> {
+        let side = limits::MAX_SIDE as u64;
+        limits::check("a width in pixels", self.width as u64, 1, side)?;
+        limits::check("a height in pixels", self.height as u64, 1, side)?;
+        let spp = limits::MAX_SPP as u64;
+        limits::check("samples per pixel", self.spp as u64, 1, spp)?;
+        let tile = limits::MAX_TILE as u64;
+        limits::check("a tile side in pixels", self.tile_pixels as u64, 1, tile)?;
+        let depth = limits::MAX_DEPTH as u64;
+        limits::check("a ray depth", self.max_depth as u64, 1, depth)?;
+        let needed = limits::render_bytes(self.width, self.height, self.spp, self.show.is_some());
+        memory.check(
+            || {
+                format!(
+                    "a render of {}x{} pixels at {} samples per pixel",
+                    self.width, self.height, self.spp
+                )
+            },
+            needed,
+        )
+    }
+
+    /// The sample grid of `scene`'s camera at these settings, once their
+    /// sizes pass [`RenderSettings::check`] (without a memory limit).
+    pub fn sample_grid(&self, scene: &Scene) -> Result<SampleGrid, RenderError> {
+        self.check(&MemoryLimit::NONE)?;
         let camera = Camera::new(&scene.view, self.width, self.height)?;
         Ok(SampleGrid::new(camera, self.spp, self.jitter_seed))
     }
+}
+
+/// Why a render could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+    #[error(transparent)]
+    Limit(#[from] LimitError),
 }
 
 /// A rendered image with what it cost.
@@ -160,7 +197,7 @@ pub fn render(
     primary: &dyn PrimaryVisibility,
     settings: &RenderSettings,
     progress: &(dyn Fn() + Sync),
-) -> Result<RenderOutput, CameraError> {
+) -> Result<RenderOutput, RenderError> {
     let grid = settings.sample_grid(scene)?;
     let start = Instant::now();
     let (tiles, mut stats) = trace_primary(

@@ -94,13 +94,45 @@ impl Scene {
         .unwrap_or_else(|e| unreachable!("the built-in scene is valid NFF: {e}"))
     }
 
-    /// Reads and parses an NFF file.
+    /// Reads and parses an NFF file: a regular file of at most
+    /// [`crate::limits::MAX_SCENE_BYTES`] (a FIFO or a device is refused
+    /// before it is read, so it can neither block nor fill memory).
     pub fn load(path: &Path, options: &ParseOptions) -> Result<Scene, SceneError> {
-        let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
-            path: path.display().to_string(),
+        let name = path.display().to_string();
+        let io = |source| SceneError::Io {
+            path: name.clone(),
             source,
-        })?;
-        Ok(nff::parse(&bytes, &path.display().to_string(), options)?)
+        };
+        let kind = std::fs::metadata(path).map_err(io)?.file_type();
+        if !kind.is_file() {
+            use std::os::unix::fs::FileTypeExt;
+            let what = if kind.is_dir() {
+                "a directory"
+            } else if kind.is_fifo() {
+                "a FIFO"
+            } else if kind.is_block_device() || kind.is_char_device() {
+                "a device"
+            } else if kind.is_socket() {
+                "a socket"
+            } else {
+                "something else"
+            };
+            return Err(SceneError::NotAFile { path: name, what });
+        }
+        let file = std::fs::File::open(path).map_err(io)?;
+        let limit = crate::limits::MAX_SCENE_BYTES;
+        let mut bytes = Vec::new();
+        use std::io::Read;
+        file.take(limit + 1).read_to_end(&mut bytes).map_err(io)?;
+        if bytes.len() as u64 > limit {
+            let size = std::fs::metadata(path).map_or(bytes.len() as u64, |m| m.len());
+            return Err(SceneError::TooLarge {
+                path: name,
+                bytes: size,
+                limit,
+            });
+        }
+        Ok(nff::parse(&bytes, &name, options)?)
     }
 
     /// Opens a scene by the name the command line and the benchmarks take,

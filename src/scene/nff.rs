@@ -17,8 +17,26 @@ use crate::math::{Aabb, Vec3};
 
 /// Largest vertex count accepted for one polygon.
 pub const MAX_VERTICES: u64 = 1 << 20;
-/// Largest image side accepted in a `resolution` field.
-pub const MAX_RESOLUTION: u64 = 1 << 16;
+/// Largest image side accepted in a `resolution` field (the same cap as
+/// the command line's, [`crate::limits::MAX_SIDE`]).
+pub const MAX_RESOLUTION: u64 = crate::limits::MAX_SIDE as u64;
+/// Largest magnitude of any number in a scene: far beyond any scene's
+/// scale, and small enough that squares and products of coordinates (the
+/// scene's diagonal, a sphere's quadratic) stay finite.
+pub const MAX_MAGNITUDE: f64 = 1e150;
+/// The longest part of a token an error message shows.
+const SHOWN_TOKEN: usize = 40;
+
+/// A token as error messages show it: whole, or its first
+/// [`SHOWN_TOKEN`] bytes and its length (tokens are printable ASCII).
+fn shown(text: &str) -> String {
+    match text.get(..SHOWN_TOKEN) {
+        Some(start) if text.len() > SHOWN_TOKEN => {
+            format!("{start}... ({} bytes)", text.len())
+        }
+        _ => text.to_string(),
+    }
+}
 
 /// How strict the parser is.
 #[derive(Clone, Debug, Default)]
@@ -46,6 +64,12 @@ pub enum ParseErrorKind {
     NotANumber { expected: String, found: String },
     #[error("expected {expected} as a finite number, found '{found}'")]
     NotFinite { expected: String, found: String },
+    #[error("expected {expected} of magnitude at most {max:e}, found '{found}'")]
+    TooLarge {
+        expected: String,
+        found: String,
+        max: f64,
+    },
     #[error("expected {expected} as a whole number, found '{found}'")]
     NotAnInteger { expected: String, found: String },
     #[error("expected a keyword (v, b, l, f, c, s, p, pp or #), found unknown keyword '{0}'")]
@@ -85,6 +109,12 @@ pub enum SceneError {
         path: String,
         source: std::io::Error,
     },
+    /// A FIFO, device, socket or directory where a scene file was expected.
+    #[error("{path}: expected a regular file, found {what}")]
+    NotAFile { path: String, what: &'static str },
+    /// A file larger than [`crate::limits::MAX_SCENE_BYTES`].
+    #[error("{path}: the file has {bytes} bytes, more than the limit of {limit} bytes for a scene")]
+    TooLarge { path: String, bytes: u64, limit: u64 },
     #[error(transparent)]
     Parse(#[from] ParseError),
     /// A generated scene's `NAME:SEED` whose seed is not a number.
@@ -238,7 +268,7 @@ impl<'a> Parser<'a> {
                 &token,
                 ParseErrorKind::NotANumber {
                     expected: expected.to_string(),
-                    found: token.text.to_string(),
+                    found: shown(token.text),
                 },
             )
         })?;
@@ -247,7 +277,17 @@ impl<'a> Parser<'a> {
                 &token,
                 ParseErrorKind::NotFinite {
                     expected: expected.to_string(),
-                    found: token.text.to_string(),
+                    found: shown(token.text),
+                },
+            ));
+        }
+        if value.abs() > MAX_MAGNITUDE {
+            return Err(self.error(
+                &token,
+                ParseErrorKind::TooLarge {
+                    expected: expected.to_string(),
+                    found: shown(token.text),
+                    max: MAX_MAGNITUDE,
                 },
             ));
         }
@@ -276,7 +316,7 @@ impl<'a> Parser<'a> {
                 &token,
                 ParseErrorKind::NotANumber {
                     expected: expected.to_string(),
-                    found: token.text.to_string(),
+                    found: shown(token.text),
                 },
             )
         })?;
@@ -285,12 +325,12 @@ impl<'a> Parser<'a> {
                 &token,
                 ParseErrorKind::NotAnInteger {
                     expected: expected.to_string(),
-                    found: token.text.to_string(),
+                    found: shown(token.text),
                 },
             ));
         }
         if value < min as f64 || value > max as f64 {
-            return Err(self.error(&token, bad(token.text.to_string(), max)));
+            return Err(self.error(&token, bad(shown(token.text), max)));
         }
         Ok(value as u64)
     }
@@ -314,6 +354,8 @@ struct Builder {
 
 /// Parses NFF text. `file` names the source in error messages.
 pub fn parse(bytes: &[u8], file: &str, options: &ParseOptions) -> Result<Scene> {
+    // A UTF-8 byte-order mark, as some editors write, is not part of the text.
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let mut p = Parser {
         tokens: Tokenizer::new(bytes),
         peeked: None,
@@ -403,14 +445,17 @@ pub fn parse(bytes: &[u8], file: &str, options: &ParseOptions) -> Result<Scene> 
                     .map(Primitive::Polygon)
                     .map_err(|d| match d {
                         PolygonDefect::ZeroArea => "zero area",
+                        PolygonDefect::SelfIntersecting => {
+                            "a self-intersecting outline whose loops cancel (zero net area)"
+                        }
                         PolygonDefect::ZeroVertexNormal => "a zero vertex normal",
                     });
                 add_object(&p, &mut b, &token, what, shape)?;
             }
             other if other.parse::<f64>().is_ok() => {
-                return Err(p.error(&token, ParseErrorKind::ExtraField(other.to_string())))
+                return Err(p.error(&token, ParseErrorKind::ExtraField(shown(other))))
             }
-            other => return Err(p.error(&token, ParseErrorKind::UnknownKeyword(other.to_string()))),
+            other => return Err(p.error(&token, ParseErrorKind::UnknownKeyword(shown(other)))),
         }
     }
     let Some(view) = b.view else {

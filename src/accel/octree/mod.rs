@@ -4,6 +4,14 @@
 //! Build rule: an object is stored in every child whose box its bounding box
 //! overlaps (closed intervals: touching counts); a node becomes a leaf when it
 //! holds at most `max_objects` objects or reaches `max_depth` (root depth 0).
+//! Two further rules bound the tree whatever the scene (coincident,
+//! concentric or nested objects, many polygons sharing a vertex): a node is
+//! a leaf when every one of its eight children would hold all its objects
+//! (no split separates them), and when splitting it would pass the build's
+//! budget of 64 nodes and 64 object references per object (plus 2^16 of
+//! each); both are counted in the structure report (`leaves_unseparated`,
+//! `leaves_at_budget`). Any such tree is as exact as another: exactness
+//! rests on where objects are stored, not on how deep the tree is.
 //! Object boxes are grown by [`Octree::margin`], a length far above rounding
 //! error and far below any feature (a billionth of the scene's diagonal), so
 //! that a surface point computed within rounding of a cell face is stored on
@@ -179,6 +187,43 @@ pub struct Octree {
     pub margin: f64,
     /// The grown box of every object.
     pub object_bounds: Vec<Aabb>,
+    /// Nodes made leaves by the rules beyond `options`.
+    pub stops: BuildStops,
+}
+
+/// Nodes the build made leaves although they held more than
+/// `max_objects` objects above the depth limit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BuildStops {
+    /// Every child would have held every one of the node's objects.
+    pub unseparated: u32,
+    /// The split would have passed the node or reference budget.
+    pub budget: u32,
+}
+
+/// The build's budget: at most [`Budget::NODES_PER_OBJECT`] nodes and
+/// [`Budget::REFS_PER_OBJECT`] object references per object (plus a
+/// floor for small scenes), so that no scene, however its objects
+/// overlap, can make the tree outgrow memory.
+struct Budget {
+    nodes: usize,
+    max_refs: u64,
+    /// References held by the leaves and the nodes still to split.
+    refs: u64,
+}
+
+impl Budget {
+    const NODES_PER_OBJECT: usize = 64;
+    const REFS_PER_OBJECT: u64 = 64;
+    const FLOOR: usize = 1 << 16;
+
+    fn for_objects(n: usize) -> Budget {
+        Budget {
+            nodes: n.saturating_mul(Self::NODES_PER_OBJECT).saturating_add(Self::FLOOR),
+            max_refs: (n as u64).saturating_mul(Self::REFS_PER_OBJECT) + Self::FLOOR as u64,
+            refs: n as u64,
+        }
+    }
 }
 
 impl Octree {
@@ -209,9 +254,11 @@ impl Octree {
             options,
             margin,
             object_bounds,
+            stops: BuildStops::default(),
         };
         let all: Vec<u32> = (0..objects.len() as u32).collect();
-        tree.subdivide(objects, 0, all);
+        let mut budget = Budget::for_objects(objects.len());
+        tree.subdivide(objects, 0, all, &mut budget);
         tree
     }
 
@@ -235,41 +282,62 @@ impl Octree {
                 || overlap::surface_meets_box(primitive, &bounds.expanded(2.0 * self.margin)))
     }
 
-    fn subdivide(&mut self, primitives: &[Primitive], id: NodeId, objects: Vec<u32>) {
+    /// Makes node `id`, holding `objects`, a leaf or splits it, by the build
+    /// rule and within `budget`.
+    fn subdivide(
+        &mut self,
+        primitives: &[Primitive],
+        id: NodeId,
+        objects: Vec<u32>,
+        budget: &mut Budget,
+    ) {
         let node = self.nodes[id as usize];
-        if objects.len() <= self.options.max_objects || node.depth as u32 >= self.options.max_depth
-        {
-            let n = &mut self.nodes[id as usize];
-            n.first_object = self.object_refs.len() as u32;
-            n.object_count = objects.len() as u32;
-            self.object_refs.extend_from_slice(&objects);
-            return;
-        }
-        let first_child = self.nodes.len() as NodeId;
-        self.nodes[id as usize].first_child = first_child;
-        for octant in 0..8 {
-            let bounds = Octree::octant_box(&node.bounds, node.centre, octant);
-            self.nodes.push(Node {
-                bounds,
-                centre: bounds.centre(),
-                parent: id,
-                first_child: NO_NODE,
-                first_object: 0,
-                object_count: 0,
-                depth: node.depth + 1,
-                octant: octant as u8,
-            });
-        }
-        for octant in 0..8 {
-            let child = first_child + octant as NodeId;
-            let bounds = self.nodes[child as usize].bounds;
-            let inside: Vec<u32> = objects
-                .iter()
-                .copied()
-                .filter(|&o| self.belongs(&primitives[o as usize], o, &bounds))
+        let by_rule = objects.len() <= self.options.max_objects
+            || node.depth as u32 >= self.options.max_depth;
+        if !by_rule {
+            let children: Vec<Vec<u32>> = (0..8)
+                .map(|octant| {
+                    let bounds = Octree::octant_box(&node.bounds, node.centre, octant);
+                    objects
+                        .iter()
+                        .copied()
+                        .filter(|&o| self.belongs(&primitives[o as usize], o, &bounds))
+                        .collect()
+                })
                 .collect();
-            self.subdivide(primitives, child, inside);
+            let added = children.iter().map(|c| c.len() as u64).sum::<u64>() - objects.len() as u64;
+            if children.iter().all(|c| c.len() == objects.len()) {
+                // Every child would hold every object: no split separates them.
+                self.stops.unseparated += 1;
+            } else if self.nodes.len() + 8 > budget.nodes || budget.refs + added > budget.max_refs {
+                self.stops.budget += 1;
+            } else {
+                budget.refs += added;
+                let first_child = self.nodes.len() as NodeId;
+                self.nodes[id as usize].first_child = first_child;
+                for octant in 0..8 {
+                    let bounds = Octree::octant_box(&node.bounds, node.centre, octant);
+                    self.nodes.push(Node {
+                        bounds,
+                        centre: bounds.centre(),
+                        parent: id,
+                        first_child: NO_NODE,
+                        first_object: 0,
+                        object_count: 0,
+                        depth: node.depth + 1,
+                        octant: octant as u8,
+                    });
+                }
+                for (octant, inside) in children.into_iter().enumerate() {
+                    self.subdivide(primitives, first_child + octant as NodeId, inside, budget);
+                }
+                return;
+            }
         }
+        let n = &mut self.nodes[id as usize];
+        n.first_object = self.object_refs.len() as u32;
+        n.object_count = objects.len() as u32;
+        self.object_refs.extend_from_slice(&objects);
     }
 
     pub fn root(&self) -> &Node {
@@ -378,6 +446,8 @@ impl Octree {
             "max_objects_rule": self.options.max_objects,
             "max_depth_rule": self.options.max_depth,
             "exact_overlap": self.options.exact_overlap,
+            "leaves_unseparated": self.stops.unseparated,
+            "leaves_at_budget": self.stops.budget,
             "bytes": self.bytes(),
         })
     }
@@ -494,6 +564,47 @@ mod tests {
                 ))
             })
             .collect()
+    }
+
+    #[test]
+    fn coincident_and_nested_objects_stop_the_split() {
+        let sphere = |r: f64| Primitive::Sphere(Sphere::new(Vec3::new(0.3, 0.1, 0.2), r));
+        let coincident: Vec<Primitive> = (0..50).map(|_| sphere(1.0)).collect();
+        let nested: Vec<Primitive> = (1..=40).map(|i| sphere(i as f64 * 0.1)).collect();
+        for objects in [coincident, nested] {
+            let options = OctreeOptions {
+                max_objects: 1,
+                max_depth: OctreeOptions::DEPTH_LIMIT,
+                ..OctreeOptions::default()
+            };
+            let tree = Octree::build(&objects, options);
+            tree.validate_with(&objects).unwrap();
+            assert!(tree.stops.unseparated > 0);
+            assert!(tree.nodes.len() < 100_000, "{} nodes", tree.nodes.len());
+        }
+    }
+
+    #[test]
+    fn the_budget_bounds_any_tree() {
+        // Thin crossing needles at every depth of a deep tree: each split
+        // separates a few, so only the budget stops it.
+        let objects: Vec<Primitive> = (0..200)
+            .map(|i| {
+                let f = i as f64 * 0.031;
+                Primitive::Sphere(Sphere::new(Vec3::new(f.sin(), f.cos(), f), 1e-7))
+            })
+            .chain(std::iter::repeat_n(Primitive::Sphere(Sphere::new(Vec3::ZERO, 5.0)), 3))
+            .collect();
+        let options = OctreeOptions {
+            max_objects: 0,
+            max_depth: OctreeOptions::DEPTH_LIMIT,
+            ..OctreeOptions::default()
+        };
+        let tree = Octree::build(&objects, options);
+        tree.validate_with(&objects).unwrap();
+        let n = objects.len();
+        assert!(tree.nodes.len() <= n * 64 + (1 << 16));
+        assert!(tree.object_refs.len() as u64 <= n as u64 * 64 + (1 << 16));
     }
 
     #[test]
