@@ -241,7 +241,7 @@ fn missing_file_and_bad_arguments_fail_cleanly() {
     }
     let out = octobeam(&["render", "-o", s(&png), "--width", "0"]);
     failed(&out, "--width 0");
-    assert!(stderr(&out).contains("at least 1x1"), "{}", stderr(&out));
+    assert!(stderr(&out).contains("--width"), "{}", stderr(&out));
     failed(
         &octobeam(&["render", "-o", s(&png), "--accel", "no-such-method"]),
         "unknown accelerator",

@@ -593,6 +593,7 @@ fn every_kind_has_a_test() {
         "s 0 0 0 1".to_string(),
         "v from 0 0 5 at 0 0 5 up 0 1 0 angle 45 resolution 8 8".to_string(),
         format!("{CAMERA}s 0 0 0 0"),
+        format!("{CAMERA}s 1e200 0 0 1"),
     ];
     let mut seen = std::collections::BTreeSet::new();
     for text in &cases {
@@ -601,6 +602,7 @@ fn every_kind_has_a_test() {
             ParseErrorKind::UnexpectedEnd { .. } => "UnexpectedEnd",
             ParseErrorKind::NotANumber { .. } => "NotANumber",
             ParseErrorKind::NotFinite { .. } => "NotFinite",
+            ParseErrorKind::TooLarge { .. } => "TooLarge",
             ParseErrorKind::NotAnInteger { .. } => "NotAnInteger",
             ParseErrorKind::UnknownKeyword(_) => "UnknownKeyword",
             ParseErrorKind::ExtraField(_) => "ExtraField",
