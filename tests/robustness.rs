@@ -262,23 +262,41 @@ fn objects_at_the_largest_magnitude_are_handled_exactly() {
         "far.nff",
         "s 0 0 0 1\ns 1e150 0 0 1e149\np 3\n-1e150 -1e150 -5\n1e150 -1e150 -5\n0 1e150 -5\n",
     );
-    let summary = |accel: &[&str]| {
-        let mut args = vec!["hits", s(&far), "--summary"];
-        args.extend_from_slice(accel);
-        let out = octobeam(&args);
-        succeeded(&out, &format!("{accel:?}"));
-        stdout(&out).trim().to_string()
-    };
-    let brute = summary(&["--primary", "rays", "--accel", "brute"]);
-    assert_ne!(brute, "0");
+    assert_ne!(every_method_agrees(&far), "0");
+    // And at the other end of the range: spheres 1e-300 across (a camera or
+    // a polygon that small is refused: lengths and areas underflow).
+    let tiny = scene(
+        &dir,
+        "tiny.nff",
+        "s 0 0 0 1e-300\ns 1e-300 0 0 5e-301\ns 0 0 1e-300 1e-300\n",
+    );
+    every_method_agrees(&tiny);
+}
+
+/// The number of pixel centres of `scene` that hit, by `hits --summary`
+/// with `method`'s options.
+fn hits_summary(scene: &Path, method: &[&str]) -> String {
+    let mut args = vec!["hits", s(scene), "--summary"];
+    args.extend_from_slice(method);
+    let out = octobeam(&args);
+    succeeded(&out, &format!("hits {} {method:?}", scene.display()));
+    stdout(&out).trim().to_string()
+}
+
+/// Every accelerator, with beams and ray by ray, finds as many hits on
+/// `scene` as brute force; returns that number.
+fn every_method_agrees(scene: &Path) -> String {
+    let brute = hits_summary(scene, &["--primary", "rays", "--accel", "brute"]);
     for accel in ["octree-links", "octree-revelles", "grid", "bvh-sah"] {
-        assert_eq!(summary(&["--accel", accel]), brute, "{accel}");
         assert_eq!(
-            summary(&["--primary", "rays", "--accel", accel]),
+            hits_summary(scene, &["--accel", accel]),
             brute,
-            "{accel}"
+            "beam+{accel}"
         );
+        let rays = hits_summary(scene, &["--primary", "rays", "--accel", accel]);
+        assert_eq!(rays, brute, "{accel}");
     }
+    brute
 }
 
 #[test]
