@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Seeds the fuzz corpus from the SPD scenes in scenes/: each scene's first
-# 200 lines (small inputs mutate faster) and the whole of the smaller ones.
+# Seeds the fuzz corpus from the SPD scenes in scenes/ (each scene's first
+# 200 lines: small inputs mutate faster) and one generated paper scene.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 corpus=fuzz/corpus/parse_nff

@@ -17,7 +17,11 @@
 //!   system reports available) is refused with the estimate in the message.
 //!
 //! Invariant: a size that passes these checks cannot make the renderer
-//! overflow, abort on allocation or overflow its stack.
+//! overflow an integer or its stack, and the per-sample memory of a render
+//! stays within the limit. The acceleration structures are not in the
+//! estimate; their builds are bounded per object instead (see
+//! `accel::octree` and `accel::grid`: at most 64 nodes and references per
+//! object), so a scene file's size bounds them.
 
 /// Largest image side, in pixels.
 pub const MAX_SIDE: u32 = 1 << 16;
@@ -33,6 +37,11 @@ pub const MAX_THREADS: u32 = 256;
 pub const MAX_DEPTH: u32 = 64;
 /// Largest scene file, in bytes.
 pub const MAX_SCENE_BYTES: u64 = 1 << 30;
+/// Most samples in one screen tile (its side in pixels, clipped to the
+/// image, squared, times the samples per pixel): each thread keeps a
+/// tile's per-sample arrays (about 64 bytes a sample), and sample indices
+/// within a tile are `u32`.
+pub const MAX_TILE_SAMPLES: u64 = 1 << 22;
 
 /// A size beyond a limit.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

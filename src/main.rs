@@ -525,9 +525,8 @@ fn main() -> ExitCode {
     // Ctrl-C: remove the files being written (their targets are untouched,
     // see `octobeam::output`), then exit as an interrupted process does.
     let _ = ctrlc::set_handler(|| {
-        output::remove_pending();
         eprintln!("interrupted");
-        std::process::exit(130);
+        output::remove_pending_and_exit(130);
     });
     let result = match cli.command {
         Command::Render(args) => run_render(args),
@@ -851,6 +850,13 @@ fn run_bench(args: BenchArgs) -> CliResult {
         source: source_revision(),
     };
     let bench = Bench::new(config)?;
+    // Fail now, not after hours of measurement, if the results cannot be written.
+    output::prepare_directory(&args.out).map_err(|e| {
+        format!(
+            "{}: cannot write the results there: {e}",
+            args.out.display()
+        )
+    })?;
     for s in bench.scenes() {
         print_warnings(&s.scene);
     }
@@ -964,14 +970,14 @@ fn print_line(text: &str) -> CliResult {
     }
 }
 
-/// Refuses an output path that is the scene file itself.
+/// Refuses an output path that is the scene file being read (the file the
+/// scene's name resolves to, by device and inode: links and hard links too).
 fn refuse_to_overwrite(output: &Path, scene: Option<&Path>) -> CliResult {
-    let same = scene.is_some_and(|scene| {
-        match (std::fs::canonicalize(output), std::fs::canonicalize(scene)) {
-            (Ok(a), Ok(b)) => a == b,
-            _ => false,
-        }
-    });
+    use std::os::unix::fs::MetadataExt;
+    let identity = |path: &Path| std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()));
+    let same = scene
+        .and_then(Scene::file_of)
+        .is_some_and(|file| identity(&file).is_some() && identity(&file) == identity(output));
     if same {
         return Err(format!(
             "{}: is the scene being read; refusing to overwrite it (choose another -o)",

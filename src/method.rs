@@ -70,9 +70,9 @@ impl MethodName {
     /// rest, on the beams' own octree.
     pub const PAPER_BEAM: MethodName = MethodName::beam(AccelKind::OctreeLinks);
 
-    /// The default of `render`, `hits` and `bench`: the fastest exact
-    /// combination by measurement (`docs/design/defaults.md`, "The default
-    /// method").
+    /// The default of `render` and `hits`, and a row of the bench's paper
+    /// matrix: the fastest exact combination by measurement
+    /// (`docs/design/defaults.md`, "The default method").
     pub const DEFAULT: MethodName = MethodName::beam(AccelKind::BvhSah);
 
     /// Every ray-by-ray method, then the paper's beam method, then beams

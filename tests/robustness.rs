@@ -435,6 +435,27 @@ fn output_streams_and_paths_that_cannot_be_written_are_errors() {
     let out = octobeam(&["render", s(&nff), "-o", s(&nff)]);
     fails_saying(&out, "refusing to overwrite", "-o naming the scene");
     assert_eq!(std::fs::read(&nff).unwrap(), before);
+    // The scene reached by its SPD name, and through a hard link.
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tetra-6.nff");
+    let out = octobeam(&["render", "tetra-6", "-o", s(&shipped)]);
+    fails_saying(&out, "refusing to overwrite", "-o naming the shipped scene");
+    let link = dir.join("link.nff");
+    std::fs::hard_link(&nff, &link).unwrap();
+    let out = octobeam(&["render", s(&nff), "-o", s(&link)]);
+    fails_saying(
+        &out,
+        "refusing to overwrite",
+        "-o naming a hard link of the scene",
+    );
+    assert_eq!(std::fs::read(&nff).unwrap(), before);
+    // Targets that are no regular files are written into, not replaced.
+    succeeded(
+        &octobeam(&["render", "-o", "/dev/null", "--width", "8", "--height", "8"]),
+        "-o /dev/null",
+    );
+    assert!(Path::new("/dev/null")
+        .metadata()
+        .is_ok_and(|m| !m.is_file()));
 }
 
 #[test]

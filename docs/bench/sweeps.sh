@@ -185,7 +185,7 @@ if want insertion-order; then
         bench "$dir" --scenes "$(IFS=,; echo "${order_scenes[*]}")" --methods bvh-gs \
             "${render_cell[@]}" --insertion-order "$order"
         for scene in "${order_scenes[@]}"; do
-            "$bin" stats "$scene" --accel bvh-gs --insertion-order "$order" \
+            "$bin" stats "$scene" --primary rays --accel bvh-gs --insertion-order "$order" \
                 >"$dir/structure-$(basename "$scene" .nff).json"
         done
     done
@@ -198,7 +198,7 @@ if want sah-bins; then
         bench "$dir" --scenes "$grid_scenes" --methods bvh-sah "${render_cell[@]}" \
             --sah-bins "$bins"
         for scene in ${grid_scenes//,/ }; do
-            "$bin" stats "$scene" --accel bvh-sah --sah-bins "$bins" \
+            "$bin" stats "$scene" --primary rays --accel bvh-sah --sah-bins "$bins" \
                 >"$dir/structure-$scene.json"
         done
     done

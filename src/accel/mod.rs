@@ -102,20 +102,6 @@ impl AccelKind {
         }
     }
 
-    /// One line on the method, for `--help`.
-    pub fn summary(&self) -> &'static str {
-        match self {
-            AccelKind::Brute => "every ray against every object; the reference",
-            AccelKind::OctreeRoot => "octree, leaf to leaf, next leaf by descent from the root (Glassner 1984)",
-            AccelKind::OctreeSamet => "octree, leaf to leaf, Samet's neighbour finding (Samet 1989; the paper's Samet-Estándar)",
-            AccelKind::OctreeLinks => "octree, leaf to leaf, neighbour links (Endl & Sommer 1994; the paper's Samet-Net)",
-            AccelKind::OctreeRevelles => "octree, top-down parametric traversal (Revelles et al. 2000)",
-            AccelKind::Grid => "uniform grid, 3D-DDA (Amanatides & Woo 1987)",
-            AccelKind::BvhGs => "BVH by incremental insertion, nearest box first (Goldsmith & Salmon 1987; Kay & Kajiya 1986; the paper's B.Box)",
-            AccelKind::BvhSah => "binned-SAH BVH, front to back (Wald 2007)",
-        }
-    }
-
     /// Every accelerator, in the order reports list them.
     pub fn all() -> &'static [AccelKind] {
         &[

@@ -24,7 +24,8 @@
 //!   beam goes on carrying just them;
 //! - *then, or if empty*: the beam is clipped by the footprint of every face
 //!   it can leave through ([`footprint`]); each piece goes to the
-//!   equal-or-larger neighbour across that face (Samet's method or links), or
+//!   equal-or-larger neighbour across that face (links, Samet's method or a
+//!   root descent), or
 //!   is split again by the faces of the smaller cells behind it
 //!   (Sutherland–Hodgman, [`convex`]).
 //!

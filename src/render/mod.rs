@@ -67,6 +67,18 @@ impl RenderSettings {
         limits::check("a tile side in pixels", self.tile_pixels as u64, 1, tile)?;
         let depth = limits::MAX_DEPTH as u64;
         limits::check("a ray depth", self.max_depth as u64, 1, depth)?;
+        let (tile_width, tile_height) = (
+            self.tile_pixels.min(self.width),
+            self.tile_pixels.min(self.height),
+        );
+        let tile_samples = tile_width as u64 * tile_height as u64 * self.spp as u64;
+        let most = limits::MAX_TILE_SAMPLES;
+        limits::check(
+            "samples in one tile (--tile squared times --spp)",
+            tile_samples,
+            1,
+            most,
+        )?;
         let needed = limits::render_bytes(self.width, self.height, self.spp, self.show.is_some());
         memory.check(
             || {

@@ -16,7 +16,7 @@ pub use nff::{ParseError, ParseErrorKind, ParseOptions, SceneError};
 
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Vec3};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// An NFF `f` material.
 #[derive(Clone, Debug, PartialEq)]
@@ -148,13 +148,8 @@ impl Scene {
                 return Ok(generator.scene(seed)?);
             }
         }
-        if spec.exists() {
-            return Scene::load(spec, options);
-        }
-        let mut named = Path::new(SCENE_DIR).join(spec);
-        named.as_mut_os_string().push(".nff");
-        if named.is_file() {
-            return Scene::load(&named, options);
+        if let Some(file) = Scene::file_of(spec) {
+            return Scene::load(&file, options);
         }
         let generators: Vec<&str> = generate::Generator::all()
             .iter()
@@ -165,6 +160,18 @@ impl Scene {
             generators: generators.join(", "),
             dir: SCENE_DIR,
         })
+    }
+
+    /// The file [`Scene::open`] reads for `spec` when it names no
+    /// generated scene: `spec` itself when it exists, else
+    /// `scenes/SPEC.nff` when that is a file.
+    pub fn file_of(spec: &Path) -> Option<PathBuf> {
+        if spec.exists() {
+            return Some(spec.to_path_buf());
+        }
+        let mut named = Path::new(SCENE_DIR).join(spec);
+        named.as_mut_os_string().push(".nff");
+        named.is_file().then_some(named)
     }
 
     pub fn material_of(&self, object: u32) -> &Material {

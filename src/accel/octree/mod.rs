@@ -217,12 +217,15 @@ impl Budget {
     const REFS_PER_OBJECT: u64 = 64;
     const FLOOR: usize = 1 << 20;
 
+    /// The budget of `n` objects, within what node and reference indices
+    /// (`u32`) can address.
     fn for_objects(n: usize) -> Budget {
+        let most = u32::MAX as u64 / 2;
+        let floor = Self::FLOOR as u64;
+        let nodes = (n as u64 * Self::NODES_PER_OBJECT as u64 + floor).min(most);
         Budget {
-            nodes: n
-                .saturating_mul(Self::NODES_PER_OBJECT)
-                .saturating_add(Self::FLOOR),
-            max_refs: (n as u64).saturating_mul(Self::REFS_PER_OBJECT) + Self::FLOOR as u64,
+            nodes: nodes as usize,
+            max_refs: (n as u64 * Self::REFS_PER_OBJECT + floor).min(most),
             refs: n as u64,
         }
     }
@@ -307,14 +310,16 @@ impl Octree {
                         .collect()
                 })
                 .collect();
-            let added = children.iter().map(|c| c.len() as u64).sum::<u64>() - objects.len() as u64;
+            // The references after the split (`budget.refs` holds this node's).
+            let after = budget.refs - objects.len() as u64
+                + children.iter().map(|c| c.len() as u64).sum::<u64>();
             if children.iter().all(|c| c.len() == objects.len()) {
                 // Every child would hold every object: no split separates them.
                 self.stops.unseparated += 1;
-            } else if self.nodes.len() + 8 > budget.nodes || budget.refs + added > budget.max_refs {
+            } else if self.nodes.len() + 8 > budget.nodes || after > budget.max_refs {
                 self.stops.budget += 1;
             } else {
-                budget.refs += added;
+                budget.refs = after;
                 let first_child = self.nodes.len() as NodeId;
                 self.nodes[id as usize].first_child = first_child;
                 for octant in 0..8 {
