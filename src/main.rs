@@ -2,9 +2,10 @@
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use octobeam::accel::bvh::wide::Simd;
 use octobeam::accel::grid::{GridOptions, MAX_CELLS};
 use octobeam::accel::octree::OctreeOptions;
-use octobeam::accel::{AccelKind, AccelSpec, InsertionOrder, SahOptions};
+use octobeam::accel::{AccelKind, AccelSpec, InsertionOrder, SahOptions, WideOptions};
 use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::bench::{self, Bench, BenchConfig, BenchProgress, Provenance};
 use octobeam::limits::{self, MemoryLimit};
@@ -196,6 +197,12 @@ struct BuildArgs {
     /// Bins per axis of the bvh-sah build.
     #[arg(long, default_value_t = SahOptions::default().bins, value_parser = clap::value_parser!(u32).range(2..=32))]
     sah_bins: u32,
+    /// bvh-wide: children per node.
+    #[arg(long, default_value_t = WideOptions::default().width, value_parser = parse_wide_width)]
+    wide_width: u32,
+    /// bvh-wide: the box-test path (auto: the widest the processor has).
+    #[arg(long, value_enum, default_value_t = SimdArg::Auto)]
+    wide_simd: SimdArg,
     /// Beam: below this many unfinished samples a beam hands its rays over
     /// to ray-by-ray tracing.
     #[arg(long, default_value_t = BeamOptions::default().threshold)]
@@ -211,12 +218,40 @@ struct BuildArgs {
     beam_cell_objects: usize,
 }
 
+fn parse_wide_width(s: &str) -> Result<u32, String> {
+    match s {
+        "4" => Ok(4),
+        "8" => Ok(8),
+        _ => Err(format!("expected 4 or 8 children per node, found '{s}'")),
+    }
+}
+
 fn parse_neighbours(s: &str) -> Result<BeamNeighbours, String> {
     BeamNeighbours::all()
         .iter()
         .copied()
         .find(|n| n.name() == s)
         .ok_or_else(|| format!("expected links, samet or root, found '{s}'"))
+}
+
+/// `--wide-simd` values.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SimdArg {
+    Auto,
+    Scalar,
+    Sse2,
+    Avx,
+}
+
+impl From<SimdArg> for Simd {
+    fn from(arg: SimdArg) -> Simd {
+        match arg {
+            SimdArg::Auto => Simd::Auto,
+            SimdArg::Scalar => Simd::Scalar,
+            SimdArg::Sse2 => Simd::Sse2,
+            SimdArg::Avx => Simd::Avx,
+        }
+    }
 }
 
 /// `--insertion-order` values.
@@ -263,6 +298,15 @@ impl BuildArgs {
                 }
             }
             AccelSpec::BvhSah(sah) => sah.bins = self.sah_bins,
+            AccelSpec::BvhWide(wide) => {
+                *wide = WideOptions {
+                    width: self.wide_width,
+                    sah: SahOptions {
+                        bins: self.sah_bins,
+                    },
+                    simd: self.wide_simd.into(),
+                }
+            }
             _ => {}
         }
         spec

@@ -6,9 +6,12 @@
 //! One generic driver ([`assert_matches_brute`]) serves every method: each
 //! configuration in [`configs`] is checked by the same code.
 
+use octobeam::accel::bvh::wide::Simd;
 use octobeam::accel::grid::GridOptions;
 use octobeam::accel::octree::{Octree, OctreeOptions};
-use octobeam::accel::{AccelKind, AccelSpec, Accelerator, Grid, Hit, InsertionOrder, SahOptions};
+use octobeam::accel::{
+    AccelKind, AccelSpec, Accelerator, Grid, Hit, InsertionOrder, SahOptions, WideOptions,
+};
 use octobeam::beam::{BeamNeighbours, BeamOptions};
 use octobeam::math::{Aabb, Ray, Vec3};
 use octobeam::method::{Method, MethodName};
@@ -91,6 +94,21 @@ fn configs() -> Vec<(String, AccelSpec)> {
             AccelSpec::BvhSah(SahOptions { bins: 32 }),
         ),
     ]);
+    // Every width and every box-test path (a path the processor lacks runs
+    // as the scalar one).
+    for width in [4, 8] {
+        for simd in [Simd::Scalar, Simd::Sse2, Simd::Avx] {
+            let options = WideOptions {
+                width,
+                sah: SahOptions { bins: 8 },
+                simd,
+            };
+            out.push((
+                format!("bvh-wide, width {width}, {}", simd.name()),
+                AccelSpec::BvhWide(options),
+            ));
+        }
+    }
     out
 }
 

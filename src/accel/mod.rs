@@ -9,13 +9,13 @@
 //! force finds some hit in `(t_min, t_max)`.
 
 mod brute;
-mod bvh;
+pub mod bvh;
 mod candidates;
 pub mod grid;
 pub mod octree;
 
 pub use brute::BruteForce;
-pub use bvh::{BvhReport, GoldsmithSalmonBvh, InsertionOrder, SahBvh, SahOptions};
+pub use bvh::{BvhReport, GoldsmithSalmonBvh, InsertionOrder, SahBvh, SahOptions, WideOptions};
 pub use grid::Grid;
 
 use crate::geometry::Primitive;
@@ -86,6 +86,9 @@ pub enum AccelKind {
     /// Binary bounding-box hierarchy by the binned surface area heuristic
     /// (Wald 2007), traversed front to back.
     BvhSah,
+    /// The same collapsed into 4- or 8-wide nodes tested by SIMD
+    /// (Dammertz et al. 2008; Wald et al. 2008).
+    BvhWide,
 }
 
 impl AccelKind {
@@ -99,6 +102,7 @@ impl AccelKind {
             AccelKind::Grid => "grid",
             AccelKind::BvhGs => "bvh-gs",
             AccelKind::BvhSah => "bvh-sah",
+            AccelKind::BvhWide => "bvh-wide",
         }
     }
 
@@ -113,6 +117,7 @@ impl AccelKind {
             AccelKind::Grid,
             AccelKind::BvhGs,
             AccelKind::BvhSah,
+            AccelKind::BvhWide,
         ]
     }
 }
@@ -151,6 +156,7 @@ pub enum AccelSpec {
     Grid(GridOptions),
     BvhGs(InsertionOrder),
     BvhSah(SahOptions),
+    BvhWide(WideOptions),
 }
 
 impl AccelSpec {
@@ -166,6 +172,7 @@ impl AccelSpec {
             AccelKind::Grid => AccelSpec::Grid(GridOptions::default()),
             AccelKind::BvhGs => AccelSpec::BvhGs(InsertionOrder::default()),
             AccelKind::BvhSah => AccelSpec::BvhSah(SahOptions::default()),
+            AccelKind::BvhWide => AccelSpec::BvhWide(WideOptions::default()),
         }
     }
 
@@ -179,6 +186,7 @@ impl AccelSpec {
             AccelSpec::Grid(_) => AccelKind::Grid,
             AccelSpec::BvhGs(_) => AccelKind::BvhGs,
             AccelSpec::BvhSah(_) => AccelKind::BvhSah,
+            AccelSpec::BvhWide(_) => AccelKind::BvhWide,
         }
     }
 
@@ -224,6 +232,7 @@ impl AccelSpec {
             AccelSpec::Grid(g) => Box::new(Grid::build(objects, g)),
             AccelSpec::BvhGs(order) => Box::new(GoldsmithSalmonBvh::new(objects, order)),
             AccelSpec::BvhSah(sah) => Box::new(SahBvh::new(objects, sah.bins)),
+            AccelSpec::BvhWide(wide) => bvh::wide::build(objects, wide),
         }
     }
 }

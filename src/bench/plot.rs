@@ -44,6 +44,7 @@ fn colour(method: MethodName) -> RGBColor {
         AccelKind::OctreeRevelles => RGBColor(140, 86, 75),
         AccelKind::Grid => RGBColor(227, 119, 194),
         AccelKind::BvhSah => RGBColor(188, 189, 34),
+        AccelKind::BvhWide => RGBColor(23, 190, 207),
         AccelKind::Brute => RGBColor(127, 127, 127),
     };
     match method.primary {

@@ -34,9 +34,11 @@
 mod goldsmith_salmon;
 mod kay_kajiya;
 mod sah;
+pub mod wide;
 
 pub use goldsmith_salmon::{GoldsmithSalmonBvh, InsertionOrder};
 pub use sah::{SahBvh, SahOptions};
+pub use wide::WideOptions;
 
 use super::Hit;
 use crate::geometry::Primitive;

@@ -52,12 +52,12 @@ const PARALLEL_MIN_OBJECTS: usize = 4096;
 
 /// A node of the flattened hierarchy.
 #[derive(Clone, Copy, Debug)]
-struct SahNode {
-    bounds: Aabb,
+pub(super) struct SahNode {
+    pub(super) bounds: Aabb,
     /// Leaf: first object in `order`. Interior: distance to the second child.
-    offset: u32,
+    pub(super) offset: u32,
     /// Leaf: number of objects (at least one). Interior: zero.
-    count: u32,
+    pub(super) count: u32,
 }
 
 /// The binned-SAH build's options.
@@ -142,6 +142,12 @@ impl<'s> SahBvh<'s> {
 
     /// The two children of interior node `index`.
     #[inline]
+    /// The objects, the nodes in preorder and the objects in leaf order, for
+    /// the wide hierarchy collapsed from this one.
+    pub(super) fn into_parts(self) -> (&'s [Primitive], Vec<SahNode>, Vec<u32>) {
+        (self.objects, self.nodes, self.order)
+    }
+
     fn children(&self, index: usize) -> (usize, usize) {
         (index + 1, index + self.nodes[index].offset as usize)
     }
