@@ -104,7 +104,7 @@ struct MethodArgs {
     primary: Option<PrimaryArg>,
     /// The accelerator of every ray the primary stage does not trace: brute,
     /// octree-root, octree-samet, octree-links, octree-revelles, grid,
-    /// bvh-gs or bvh-sah; or `beam`, short for --primary beam --accel
+    /// bvh-gs, bvh-sah or bvh-wide; or `beam`, short for --primary beam --accel
     /// octree-links (the paper's beam method) [default: bvh-sah].
     #[arg(long, value_name = "ACCEL", value_parser = parse_accel)]
     accel: Option<AccelChoice>,
@@ -468,7 +468,7 @@ struct BenchArgs {
     scenes: Option<Vec<String>>,
     /// Methods, comma-separated: an accelerator's name for every ray through
     /// it (brute, octree-root, octree-samet, octree-links, octree-revelles,
-    /// grid, bvh-gs, bvh-sah), beam+ACCEL for primary rays in beams and the
+    /// grid, bvh-gs, bvh-sah, bvh-wide), beam+ACCEL for primary rays in beams and the
     /// rest through ACCEL, or beam for the paper's beam method
     /// (beam+octree-links) [default: every accelerator, beam and the default
     /// method beam+bvh-sah; with --quick the paper's four: bvh-gs,

@@ -270,64 +270,53 @@ fn slabs_scalar<const W: usize>(
     }
 }
 
-/// The same, two lanes at a time. `_mm_max_pd(x, acc)` returns `acc` when
-/// `x` is NaN, as `acc.max(x)` does (`acc` is never NaN).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "sse2")]
-unsafe fn slabs_sse2<const W: usize>(
-    node: &WideNode<W>,
-    test: &BoxTest,
-    cull: f64,
-    enter: &mut [f64; W],
-    exit: &mut [f64; W],
-) {
-    use std::arch::x86_64::*;
-    let p = planes(node, test);
-    let o = [test.origin.x, test.origin.y, test.origin.z];
-    let inv = [test.inv_dir.x, test.inv_dir.y, test.inv_dir.z];
-    for lane in (0..W).step_by(2) {
-        let mut near = _mm_set1_pd(test.t_min);
-        let mut far = _mm_set1_pd(cull);
-        for axis in 0..3 {
-            let (origin, scale) = (_mm_set1_pd(o[axis]), _mm_set1_pd(inv[axis]));
-            let n = _mm_loadu_pd(p[axis].0.as_ptr().add(lane));
-            let f = _mm_loadu_pd(p[axis].1.as_ptr().add(lane));
-            near = _mm_max_pd(_mm_mul_pd(_mm_sub_pd(n, origin), scale), near);
-            far = _mm_min_pd(_mm_mul_pd(_mm_sub_pd(f, origin), scale), far);
+/// The same with one vector instruction set: `$step` lanes at a time.
+/// `max(x, acc)` returns `acc` when `x` is NaN, as `acc.max(x)` does
+/// (`acc` is never NaN); likewise `min`.
+macro_rules! slabs_simd {
+    ($(#[$doc:meta])* $name:ident, $feature:literal, $step:literal,
+     $set1:ident, $load:ident, $store:ident, $sub:ident, $mul:ident, $max:ident, $min:ident) => {
+        $(#[$doc])*
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feature)]
+        unsafe fn $name<const W: usize>(
+            node: &WideNode<W>,
+            test: &BoxTest,
+            cull: f64,
+            enter: &mut [f64; W],
+            exit: &mut [f64; W],
+        ) {
+            use std::arch::x86_64::*;
+            let p = planes(node, test);
+            let o = [test.origin.x, test.origin.y, test.origin.z];
+            let inv = [test.inv_dir.x, test.inv_dir.y, test.inv_dir.z];
+            for lane in (0..W).step_by($step) {
+                let mut near = $set1(test.t_min);
+                let mut far = $set1(cull);
+                for axis in 0..3 {
+                    let (origin, scale) = ($set1(o[axis]), $set1(inv[axis]));
+                    let n = $load(p[axis].0.as_ptr().add(lane));
+                    let f = $load(p[axis].1.as_ptr().add(lane));
+                    near = $max($mul($sub(n, origin), scale), near);
+                    far = $min($mul($sub(f, origin), scale), far);
+                }
+                $store(enter.as_mut_ptr().add(lane), near);
+                $store(exit.as_mut_ptr().add(lane), far);
+            }
         }
-        _mm_storeu_pd(enter.as_mut_ptr().add(lane), near);
-        _mm_storeu_pd(exit.as_mut_ptr().add(lane), far);
-    }
+    };
 }
 
-/// The same, four lanes at a time.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn slabs_avx<const W: usize>(
-    node: &WideNode<W>,
-    test: &BoxTest,
-    cull: f64,
-    enter: &mut [f64; W],
-    exit: &mut [f64; W],
-) {
-    use std::arch::x86_64::*;
-    let p = planes(node, test);
-    let o = [test.origin.x, test.origin.y, test.origin.z];
-    let inv = [test.inv_dir.x, test.inv_dir.y, test.inv_dir.z];
-    for lane in (0..W).step_by(4) {
-        let mut near = _mm256_set1_pd(test.t_min);
-        let mut far = _mm256_set1_pd(cull);
-        for axis in 0..3 {
-            let (origin, scale) = (_mm256_set1_pd(o[axis]), _mm256_set1_pd(inv[axis]));
-            let n = _mm256_loadu_pd(p[axis].0.as_ptr().add(lane));
-            let f = _mm256_loadu_pd(p[axis].1.as_ptr().add(lane));
-            near = _mm256_max_pd(_mm256_mul_pd(_mm256_sub_pd(n, origin), scale), near);
-            far = _mm256_min_pd(_mm256_mul_pd(_mm256_sub_pd(f, origin), scale), far);
-        }
-        _mm256_storeu_pd(enter.as_mut_ptr().add(lane), near);
-        _mm256_storeu_pd(exit.as_mut_ptr().add(lane), far);
-    }
-}
+slabs_simd!(
+    /// Two lanes at a time (SSE2, the x86-64 baseline).
+    slabs_sse2, "sse2", 2, _mm_set1_pd, _mm_loadu_pd, _mm_storeu_pd, _mm_sub_pd, _mm_mul_pd,
+    _mm_max_pd, _mm_min_pd
+);
+slabs_simd!(
+    /// Four lanes at a time (AVX).
+    slabs_avx, "avx", 4, _mm256_set1_pd, _mm256_loadu_pd, _mm256_storeu_pd, _mm256_sub_pd,
+    _mm256_mul_pd, _mm256_max_pd, _mm256_min_pd
+);
 
 impl<const W: usize> Traversal for WideBvh<'_, W> {
     fn objects(&self) -> &[Primitive] {
