@@ -111,9 +111,7 @@ fn remove(path: &Path) {
 
 /// Removes every temporary file and directory still being written.
 pub fn remove_pending() {
-    for path in lock().drain(..) {
-        remove(&path);
-    }
+    remove_all(&mut lock());
 }
 
 /// For an interrupt handler: removes every temporary still being written
@@ -121,10 +119,14 @@ pub fn remove_pending() {
 /// temporary appears in between.
 pub fn remove_pending_and_exit(code: i32) -> ! {
     let mut pending = lock();
+    remove_all(&mut pending);
+    std::process::exit(code)
+}
+
+fn remove_all(pending: &mut Vec<PathBuf>) {
     for path in pending.drain(..) {
         remove(&path);
     }
-    std::process::exit(code)
 }
 
 /// Writes `target` atomically with `write`, which gets a buffered writer

@@ -59,20 +59,20 @@ fn fingerprint(out: &RenderOutput) -> Fingerprint {
 /// Renders with every thread count and tile size; all must agree with the
 /// first (1 thread, the first tile size).
 fn check(scene: &Scene, what: &str, width: u32, height: u32, spp: u32, jitter: Option<u64>) {
+    let settings = |tile_pixels| RenderSettings {
+        width,
+        height,
+        spp,
+        jitter_seed: jitter,
+        max_depth: 5,
+        tile_pixels,
+        show: None,
+        time_phases: false,
+    };
     let mut reference: Option<Fingerprint> = None;
     for tile in [16, 7, 1, 1000] {
         for threads in [1, 2, 3] {
-            let settings = RenderSettings {
-                width,
-                height,
-                spp,
-                jitter_seed: jitter,
-                max_depth: 5,
-                tile_pixels: tile,
-                show: None,
-                time_phases: false,
-            };
-            let got = fingerprint(&render_in_pool(scene, &settings, threads, BRUTE));
+            let got = fingerprint(&render_in_pool(scene, &settings(tile), threads, BRUTE));
             assert_eq!(got.bits.len(), (width * height) as usize);
             match &reference {
                 None => reference = Some(got),
@@ -93,16 +93,6 @@ fn check(scene: &Scene, what: &str, width: u32, height: u32, spp: u32, jitter: O
     let r = reference.unwrap();
     // The default method: the same pixels to the bit, and its own counters
     // the same for every thread count (its beams depend on the tiles).
-    let settings = |tile_pixels| RenderSettings {
-        width,
-        height,
-        spp,
-        jitter_seed: jitter,
-        max_depth: 5,
-        tile_pixels,
-        show: None,
-        time_phases: false,
-    };
     let runs = [(16, 1), (16, 3), (7, 2)].map(|(tile, threads)| {
         fingerprint(&render_in_pool(
             scene,
