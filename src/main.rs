@@ -104,8 +104,10 @@ struct MethodArgs {
     primary: Option<PrimaryArg>,
     /// The accelerator of every ray the primary stage does not trace: brute,
     /// octree-root, octree-samet, octree-links, octree-revelles, grid,
-    /// bvh-gs, bvh-sah or bvh-wide; or `beam`, short for --primary beam --accel
-    /// octree-links (the paper's beam method) [default: bvh-sah].
+    /// bvh-gs, bvh-sah or bvh-wide (built with the `embree` feature also
+    /// embree, exact, and embree-native, Embree's own f32 primitives); or
+    /// `beam`, short for --primary beam --accel octree-links (the paper's
+    /// beam method) [default: bvh-sah].
     #[arg(long, value_name = "ACCEL", value_parser = parse_accel)]
     accel: Option<AccelChoice>,
     #[command(flatten)]
@@ -203,6 +205,16 @@ struct BuildArgs {
     /// bvh-wide: the box-test path (auto: the widest the processor has).
     #[arg(long, value_enum, default_value_t = SimdArg::Auto)]
     wide_simd: SimdArg,
+    /// embree, embree-native: Embree's build quality (low, medium, high).
+    #[cfg(feature = "embree")]
+    #[arg(long, default_value = "medium", value_name = "low|medium|high")]
+    embree_quality: octobeam::accel::embree::Quality,
+    /// embree-native: primary rays one by one (1) or in packets of 4 (2x2
+    /// samples), 8 (4x2) or 16 (4x4).
+    #[cfg(feature = "embree")]
+    #[arg(long, value_name = "1|4|8|16",
+          default_value = octobeam::accel::embree::NativeOptions::default().packet.name())]
+    embree_packet: octobeam::accel::embree::Packet,
     /// Beam: below this many unfinished samples a beam hands its rays over
     /// to ray-by-ray tracing.
     #[arg(long, default_value_t = BeamOptions::default().threshold)]
@@ -306,6 +318,13 @@ impl BuildArgs {
                     },
                     simd: self.wide_simd.into(),
                 }
+            }
+            #[cfg(feature = "embree")]
+            AccelSpec::Embree(quality) => *quality = self.embree_quality,
+            #[cfg(feature = "embree")]
+            AccelSpec::EmbreeNative(native) => {
+                native.quality = self.embree_quality;
+                native.packet = self.embree_packet;
             }
             _ => {}
         }

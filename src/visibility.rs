@@ -2,7 +2,9 @@
 //! produces each sample's first hit, which shading then consumes.
 //!
 //! Ray-by-ray methods answer it through [`RayByRay`], one
-//! [`Accelerator::intersect`] per sample; the beam tracer
+//! [`Accelerator::intersect`] per sample, or one
+//! [`Accelerator::intersect_block`] per block of samples for an accelerator
+//! with packets; the beam tracer
 //! (`crate::beam`) answers the same question for the whole tile at once.
 //! A method ([`crate::method`]) pairs one of these with an accelerator for
 //! every other ray. Invariant: for each sample, the hit
@@ -53,12 +55,41 @@ impl PrimaryVisibility for RayByRay<'_> {
         stats: &mut TraceStats,
         mut traces: Option<&mut [SampleTrace]>,
     ) {
-        for (i, ((a, b), slot)) in tile.cells().zip(hits.iter_mut()).enumerate() {
-            let before = stats.primary.intersection_tests + stats.primary.traversal_steps;
-            *slot = self.accel.intersect(&grid.ray(a, b), &mut stats.primary);
-            if let Some(traces) = traces.as_deref_mut() {
-                let after = stats.primary.intersection_tests + stats.primary.traversal_steps;
-                traces[i].cost = (after - before).min(u32::MAX as u64) as u32;
+        let work =
+            |stats: &TraceStats| stats.primary.intersection_tests + stats.primary.traversal_steps;
+        let (bw, bh) = self.accel.block();
+        if (bw, bh) == (1, 1) {
+            for (i, ((a, b), slot)) in tile.cells().zip(hits.iter_mut()).enumerate() {
+                let before = work(stats);
+                *slot = self.accel.intersect(&grid.ray(a, b), &mut stats.primary);
+                if let Some(traces) = traces.as_deref_mut() {
+                    traces[i].cost = (work(stats) - before).min(u32::MAX as u64) as u32;
+                }
+            }
+            return;
+        }
+        // Blocks of bw x bh samples (smaller at the tile's edges), each
+        // sample's cost its share of its block's.
+        let mut rays = Vec::with_capacity((bw * bh) as usize);
+        let mut block_hits = vec![None; (bw * bh) as usize];
+        for b0 in (tile.b0..tile.b1).step_by(bh as usize) {
+            for a0 in (tile.a0..tile.a1).step_by(bw as usize) {
+                let cells: Vec<(u32, u32)> = (b0..(b0 + bh).min(tile.b1))
+                    .flat_map(|b| (a0..(a0 + bw).min(tile.a1)).map(move |a| (a, b)))
+                    .collect();
+                rays.clear();
+                rays.extend(cells.iter().map(|&(a, b)| grid.ray(a, b)));
+                let before = work(stats);
+                let out = &mut block_hits[..cells.len()];
+                self.accel.intersect_block(&rays, out, &mut stats.primary);
+                let cost = (work(stats) - before) / cells.len() as u64;
+                for (&(a, b), hit) in cells.iter().zip(out.iter()) {
+                    let slot = tile.slot(a, b);
+                    hits[slot] = *hit;
+                    if let Some(traces) = traces.as_deref_mut() {
+                        traces[slot].cost = cost.min(u32::MAX as u64) as u32;
+                    }
+                }
             }
         }
     }

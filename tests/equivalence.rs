@@ -7,6 +7,8 @@
 //! configuration in [`configs`] is checked by the same code.
 
 use octobeam::accel::bvh::wide::Simd;
+#[cfg(feature = "embree")]
+use octobeam::accel::embree::Quality;
 use octobeam::accel::grid::GridOptions;
 use octobeam::accel::octree::{Octree, OctreeOptions};
 use octobeam::accel::{
@@ -25,10 +27,12 @@ use proptest::prelude::*;
 mod common;
 use common::{assert_primary_exact, load_spd, SPD_SCENES};
 
-/// Every accelerator configuration under test, brute force excluded: each
-/// accelerator with its defaults, and for the octree methods mailboxing
-/// toggled, exact overlap, and tiny and deep build rules; the grid at its
-/// default, a single cell and a very fine resolution.
+/// Every exact accelerator configuration under test, brute force excluded
+/// (and `embree-native`, Embree's float primitives, checked by
+/// `tests/embree.rs` instead): each accelerator with its defaults, and for
+/// the octree methods mailboxing toggled, exact overlap, and tiny and deep
+/// build rules; the grid at its default, a single cell and a very fine
+/// resolution; every bvh-wide width and path; Embree's build qualities.
 fn configs() -> Vec<(String, AccelSpec)> {
     let base = OctreeOptions::default();
     let rule = |max_objects, max_depth, exact_overlap| OctreeOptions {
@@ -39,7 +43,7 @@ fn configs() -> Vec<(String, AccelSpec)> {
     };
     let mut out: Vec<(String, AccelSpec)> = AccelKind::all()
         .iter()
-        .filter(|&&k| k != AccelKind::Brute)
+        .filter(|&&k| k != AccelKind::Brute && k.is_exact())
         .map(|&k| (k.name().to_string(), AccelSpec::of(k)))
         .collect();
     let octrees: [fn(OctreeOptions) -> AccelSpec; 4] = [
@@ -109,6 +113,14 @@ fn configs() -> Vec<(String, AccelSpec)> {
             ));
         }
     }
+    // Embree's BVH at its other build qualities (medium is the default).
+    #[cfg(feature = "embree")]
+    for quality in [Quality::Low, Quality::High] {
+        out.push((
+            format!("embree, quality {}", quality.name()),
+            AccelSpec::Embree(quality),
+        ));
+    }
     out
 }
 
@@ -156,7 +168,11 @@ fn check_method(
 /// Every registered method ([`MethodName::all`]) and the beam tracer with
 /// each neighbour finder, the accelerator then sharing its walk or not.
 fn composed_methods() -> Vec<Method> {
-    let mut methods: Vec<Method> = MethodName::all().into_iter().map(Method::of).collect();
+    let mut methods: Vec<Method> = MethodName::all()
+        .into_iter()
+        .filter(|m| m.accel.is_exact())
+        .map(Method::of)
+        .collect();
     for neighbours in [BeamNeighbours::Samet, BeamNeighbours::Root] {
         for accel in [
             AccelKind::OctreeSamet,

@@ -287,7 +287,11 @@ fn hits_summary(scene: &Path, method: &[&str]) -> String {
 /// `scene` as brute force; returns that number.
 fn every_method_agrees(scene: &Path) -> String {
     let brute = hits_summary(scene, &["--primary", "rays", "--accel", "brute"]);
-    for accel in ["octree-links", "octree-revelles", "grid", "bvh-sah"] {
+    let mut accels = vec!["octree-links", "octree-revelles", "grid", "bvh-sah"];
+    if cfg!(feature = "embree") {
+        accels.push("embree");
+    }
+    for accel in accels {
         assert_eq!(
             hits_summary(scene, &["--accel", accel]),
             brute,

@@ -6,13 +6,18 @@
 //! ([`Accelerator::occluded`]). Invariant of every implementation: the
 //! closest hit is the one of brute force, object and `t` to the bit, ties in
 //! `t` going to the lower object index; `occluded` is true exactly when brute
-//! force finds some hit in `(t_min, t_max)`.
+//! force finds some hit in `(t_min, t_max)`. The one exception, by design,
+//! is `embree-native` (the `embree` feature), Embree in its own f32
+//! ([`AccelKind::is_exact`]).
 
 mod brute;
 pub mod bvh;
 mod candidates;
+#[cfg(feature = "embree")]
+pub mod embree;
 pub mod grid;
 pub mod octree;
+pub(crate) mod query;
 
 pub use brute::BruteForce;
 pub use bvh::{BvhReport, GoldsmithSalmonBvh, InsertionOrder, SahBvh, SahOptions, WideOptions};
@@ -57,6 +62,20 @@ pub trait Accelerator: Send + Sync {
     fn intersect(&self, ray: &Ray, counters: &mut RayCounters) -> Option<Hit>;
     /// Whether any object is hit in `(ray.t_min, ray.t_max)`; stops at the first.
     fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool;
+    /// The block of samples `(width, height)` whose primary rays
+    /// [`Accelerator::intersect_block`] takes at once: `(1, 1)` for an
+    /// accelerator that traces rays one by one.
+    fn block(&self) -> (u32, u32) {
+        (1, 1)
+    }
+    /// The closest hit of each ray of a block (at most `block()`'s area of
+    /// them, neighbouring samples): one by one unless the accelerator has
+    /// packets.
+    fn intersect_block(&self, rays: &[Ray], hits: &mut [Option<Hit>], counters: &mut RayCounters) {
+        for (ray, hit) in rays.iter().zip(hits) {
+            *hit = self.intersect(ray, counters);
+        }
+    }
     /// The structure report of `octobeam stats`, as a JSON object.
     fn structure(&self) -> serde_json::Value;
 }
@@ -89,6 +108,13 @@ pub enum AccelKind {
     /// The same collapsed into 4- or 8-wide nodes tested by SIMD
     /// (Dammertz et al. 2008; Wald et al. 2008).
     BvhWide,
+    /// Embree's BVH over octobeam's own primitives, exact (the `embree`
+    /// feature; Wald et al. 2014).
+    #[cfg(feature = "embree")]
+    Embree,
+    /// Embree's own f32 primitives, packets for primary rays; not exact.
+    #[cfg(feature = "embree")]
+    EmbreeNative,
 }
 
 impl AccelKind {
@@ -103,7 +129,21 @@ impl AccelKind {
             AccelKind::BvhGs => "bvh-gs",
             AccelKind::BvhSah => "bvh-sah",
             AccelKind::BvhWide => "bvh-wide",
+            #[cfg(feature = "embree")]
+            AccelKind::Embree => "embree",
+            #[cfg(feature = "embree")]
+            AccelKind::EmbreeNative => "embree-native",
         }
+    }
+
+    /// Whether the accelerator gives brute force's answers to the bit
+    /// (all do but `embree-native`).
+    pub fn is_exact(&self) -> bool {
+        #[cfg(feature = "embree")]
+        if *self == AccelKind::EmbreeNative {
+            return false;
+        }
+        true
     }
 
     /// Every accelerator, in the order reports list them.
@@ -118,6 +158,10 @@ impl AccelKind {
             AccelKind::BvhGs,
             AccelKind::BvhSah,
             AccelKind::BvhWide,
+            #[cfg(feature = "embree")]
+            AccelKind::Embree,
+            #[cfg(feature = "embree")]
+            AccelKind::EmbreeNative,
         ]
     }
 }
@@ -157,6 +201,10 @@ pub enum AccelSpec {
     BvhGs(InsertionOrder),
     BvhSah(SahOptions),
     BvhWide(WideOptions),
+    #[cfg(feature = "embree")]
+    Embree(embree::Quality),
+    #[cfg(feature = "embree")]
+    EmbreeNative(embree::NativeOptions),
 }
 
 impl AccelSpec {
@@ -173,6 +221,10 @@ impl AccelSpec {
             AccelKind::BvhGs => AccelSpec::BvhGs(InsertionOrder::default()),
             AccelKind::BvhSah => AccelSpec::BvhSah(SahOptions::default()),
             AccelKind::BvhWide => AccelSpec::BvhWide(WideOptions::default()),
+            #[cfg(feature = "embree")]
+            AccelKind::Embree => AccelSpec::Embree(embree::Quality::default()),
+            #[cfg(feature = "embree")]
+            AccelKind::EmbreeNative => AccelSpec::EmbreeNative(embree::NativeOptions::default()),
         }
     }
 
@@ -187,6 +239,10 @@ impl AccelSpec {
             AccelSpec::BvhGs(_) => AccelKind::BvhGs,
             AccelSpec::BvhSah(_) => AccelKind::BvhSah,
             AccelSpec::BvhWide(_) => AccelKind::BvhWide,
+            #[cfg(feature = "embree")]
+            AccelSpec::Embree(_) => AccelKind::Embree,
+            #[cfg(feature = "embree")]
+            AccelSpec::EmbreeNative(_) => AccelKind::EmbreeNative,
         }
     }
 
@@ -233,6 +289,12 @@ impl AccelSpec {
             AccelSpec::BvhGs(order) => Box::new(GoldsmithSalmonBvh::new(objects, order)),
             AccelSpec::BvhSah(sah) => Box::new(SahBvh::new(objects, sah.bins)),
             AccelSpec::BvhWide(wide) => bvh::wide::build(objects, wide),
+            #[cfg(feature = "embree")]
+            AccelSpec::Embree(quality) => Box::new(embree::EmbreeExact::new(objects, quality)),
+            #[cfg(feature = "embree")]
+            AccelSpec::EmbreeNative(options) => {
+                Box::new(embree::EmbreeNative::new(objects, options))
+            }
         }
     }
 }

@@ -45,6 +45,10 @@ fn colour(method: MethodName) -> RGBColor {
         AccelKind::Grid => RGBColor(227, 119, 194),
         AccelKind::BvhSah => RGBColor(188, 189, 34),
         AccelKind::BvhWide => RGBColor(23, 190, 207),
+        #[cfg(feature = "embree")]
+        AccelKind::Embree => RGBColor(0, 90, 160),
+        #[cfg(feature = "embree")]
+        AccelKind::EmbreeNative => RGBColor(0, 0, 0),
         AccelKind::Brute => RGBColor(127, 127, 127),
     };
     match method.primary {

@@ -111,6 +111,16 @@ impl Polygon {
         self.normal
     }
 
+    /// The polygon split into triangles by ear clipping (indices into
+    /// [`Polygon::vertices`]), for renderers that only take triangles.
+    pub fn triangles(&self) -> Vec<[usize; 3]> {
+        if self.vertex_normals.is_some() {
+            self.triangles.clone()
+        } else {
+            ear_clip(&self.projected)
+        }
+    }
+
     pub fn has_vertex_normals(&self) -> bool {
         self.vertex_normals.is_some()
     }

@@ -14,7 +14,8 @@
 //! module doc of `bvh`).
 
 use super::goldsmith_salmon::{GoldsmithSalmonBvh, Target};
-use super::{any_hit, closest_hit, BoxTest, ObjectQuery, Traversal};
+use super::{any_hit, closest_hit, BoxTest, Traversal};
+use crate::accel::query::ObjectQuery;
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
 use crate::math::Ray;

@@ -10,8 +10,8 @@
 //!   baseline.
 //!
 //! Shared here: the padded reference boxes of the objects, the ray–box test,
-//! the queries run on the objects a traversal reaches (closest hit, any hit),
-//! the cost model (MacDonald & Booth 1990; the estimate Goldsmith & Salmon
+//! the traversal that hands each object it reaches to a query
+//! ([`crate::accel::query`]: closest hit, any hit), the cost model (MacDonald & Booth 1990; the estimate Goldsmith & Salmon
 //! minimise) and [`validate`], the structural checker both hierarchies answer.
 //!
 //! Invariants of both hierarchies, checked by [`validate`]: every node's box
@@ -40,12 +40,12 @@ pub use goldsmith_salmon::{GoldsmithSalmonBvh, InsertionOrder};
 pub use sah::{SahBvh, SahOptions};
 pub use wide::WideOptions;
 
+use super::query::{AnyHit, ClosestHit, ObjectQuery};
 use super::Hit;
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Ray, Vec3};
 use crate::stats::RayCounters;
 use std::fmt;
-use std::ops::ControlFlow;
 
 /// Padding of the reference boxes, relative to the largest coordinate
 /// magnitude of the scene. The rounding it must cover is a few units in the
@@ -115,57 +115,6 @@ impl BoxTest {
     }
 }
 
-/// What a traversal does with each object it reaches.
-trait ObjectQuery {
-    /// Tests one object. `Break` ends the traversal; `Continue(t)` tells it
-    /// to cull boxes entered beyond `t` from now on.
-    fn test(&mut self, object: u32, counters: &mut RayCounters) -> ControlFlow<(), f64>;
-}
-
-/// The closest hit: the best by [`Hit::is_before`] of all objects tested.
-struct ClosestHit<'a> {
-    objects: &'a [Primitive],
-    /// The ray the objects are intersected with: `t_max` one float above the
-    /// best hit, so that a tie in `t` is still reported.
-    probe: Ray,
-    best: Option<Hit>,
-}
-
-impl ObjectQuery for ClosestHit<'_> {
-    #[inline]
-    fn test(&mut self, object: u32, counters: &mut RayCounters) -> ControlFlow<(), f64> {
-        counters.intersection_tests += 1;
-        if let Some(t) = self.objects[object as usize].intersect(&self.probe) {
-            let hit = Hit { t, object };
-            if self.best.is_none_or(|best| hit.is_before(&best)) {
-                self.best = Some(hit);
-                self.probe.t_max = t.next_up();
-            }
-        }
-        ControlFlow::Continue(self.best.map_or(self.probe.t_max, |best| best.t))
-    }
-}
-
-/// Any hit: stops at the first object hit in the ray's range.
-struct AnyHit<'a> {
-    objects: &'a [Primitive],
-    ray: Ray,
-    found: bool,
-}
-
-impl ObjectQuery for AnyHit<'_> {
-    #[inline]
-    fn test(&mut self, object: u32, counters: &mut RayCounters) -> ControlFlow<(), f64> {
-        counters.intersection_tests += 1;
-        if self.objects[object as usize].intersect(&self.ray).is_some() {
-            self.found = true;
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(self.ray.t_max)
-        }
-    }
-}
-
 /// A hierarchy's traversal: reaches every object whose boxes the ray enters
 /// before the query's cull distance, and hands it to the query.
 trait Traversal {
@@ -175,24 +124,16 @@ trait Traversal {
 
 /// The closest hit of `ray` through `bvh`.
 fn closest_hit(bvh: &impl Traversal, ray: &Ray, counters: &mut RayCounters) -> Option<Hit> {
-    let mut query = ClosestHit {
-        objects: bvh.objects(),
-        probe: *ray,
-        best: None,
-    };
+    let mut query = ClosestHit::new(bvh.objects(), ray);
     bvh.traverse(ray, &mut query, counters);
-    query.best
+    query.best()
 }
 
 /// Whether anything blocks `ray` through `bvh`.
 fn any_hit(bvh: &impl Traversal, ray: &Ray, counters: &mut RayCounters) -> bool {
-    let mut query = AnyHit {
-        objects: bvh.objects(),
-        ray: *ray,
-        found: false,
-    };
+    let mut query = AnyHit::new(bvh.objects(), ray);
     bvh.traverse(ray, &mut query, counters);
-    query.found
+    query.found()
 }
 
 /// What a node of a hierarchy holds, as [`validate`] sees it.

@@ -26,7 +26,8 @@
 //! enters at or before the best `t` is tested); padding lanes hold empty
 //! boxes and are never entered.
 
-use super::{any_hit, closest_hit, BoxTest, ObjectQuery, SahBvh, Traversal};
+use super::{any_hit, closest_hit, BoxTest, SahBvh, Traversal};
+use crate::accel::query::ObjectQuery;
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Ray};

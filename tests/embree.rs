@@ -1,0 +1,142 @@
+//! The Embree methods (the `embree` feature): `embree` is exact, and the
+//! equivalence driver (`tests/equivalence.rs`) checks it with every other
+//! exact accelerator; `embree-native`, Embree's own f32 primitives, is not,
+//! and is checked here for what a float renderer can promise: the same
+//! object as brute force at all but a few samples, each on a silhouette
+//! (a neighbouring sample sees the object `embree-native` reports there) or
+//! where two objects are met at one distance to f32 precision.
+#![cfg(feature = "embree")]
+
+use octobeam::accel::embree::{NativeOptions, Packet, Quality};
+use octobeam::accel::{AccelKind, AccelSpec};
+use octobeam::method::{Method, MethodName};
+use octobeam::render::trace_primary;
+use octobeam::sampling::SampleGrid;
+use octobeam::scene::generate::Generator;
+use octobeam::scene::{Camera, Scene};
+
+mod common;
+use common::{load_spd, octobeam, stdout, succeeded, SPD_SCENES};
+
+/// The object seen at every sample of `grid` (row-major), by `method`.
+fn objects_seen(grid: &SampleGrid, method: &Method, scene: &Scene) -> Vec<Option<u32>> {
+    let built = method.build(&scene.objects);
+    let (tiles, _) = trace_primary(grid, &built, 16, false, false, &|| {});
+    let width = grid.lattice_width() as usize;
+    let mut seen = vec![None; width * grid.lattice_height() as usize];
+    for traced in tiles {
+        for ((a, b), hit) in traced.tile.cells().zip(&traced.hits) {
+            seen[b as usize * width + a as usize] = hit.map(|h| h.object);
+        }
+    }
+    seen
+}
+
+/// Asserts that `got` differs from the exact `expected` at no more than
+/// `per_10000` samples in 10,000, and only on a silhouette (a neighbour of
+/// the sample, of the 8 around it, sees in `expected` what `got` reports)
+/// or where both objects are met at the same distance to f32 precision
+/// (`depth_tie`, given the sample's index and the two objects).
+fn assert_agrees_on_silhouettes(
+    expected: &[Option<u32>],
+    got: &[Option<u32>],
+    width: usize,
+    per_10000: usize,
+    depth_tie: impl Fn(usize, Option<u32>, Option<u32>) -> bool,
+    what: &str,
+) {
+    let height = expected.len() / width;
+    let mut differing = 0;
+    for y in 0..height {
+        for x in 0..width {
+            let i = y * width + x;
+            if got[i] == expected[i] {
+                continue;
+            }
+            differing += 1;
+            let on_silhouette = (y.saturating_sub(1)..(y + 2).min(height)).any(|ny| {
+                (x.saturating_sub(1)..(x + 2).min(width))
+                    .any(|nx| expected[ny * width + nx] == got[i])
+            });
+            assert!(
+                on_silhouette || depth_tie(i, got[i], expected[i]),
+                "{what}: sample ({x}, {y}) sees {:?}, exactly {:?}, and no neighbour sees {:?}",
+                got[i],
+                expected[i],
+                got[i]
+            );
+        }
+    }
+    assert!(
+        differing * 10_000 <= per_10000 * expected.len(),
+        "{what}: {differing} of {} samples differ",
+        expected.len()
+    );
+}
+
+#[test]
+fn embree_native_agrees_with_brute_force_but_on_silhouettes() {
+    let mut scenes: Vec<(String, Scene)> = SPD_SCENES
+        .iter()
+        .map(|name| (name.to_string(), load_spd(name)))
+        .collect();
+    for generator in Generator::all() {
+        scenes.push((generator.name().into(), generator.scene(1).unwrap()));
+    }
+    for (name, scene) in &scenes {
+        let grid = SampleGrid::new(Camera::new(&scene.view, 513, 513).unwrap(), 1, None);
+        // bvh-sah stands for brute force (the equivalence driver proves
+        // them equal), which would take minutes here.
+        let exact = objects_seen(
+            &grid,
+            &Method::of(MethodName::rays(AccelKind::BvhSah)),
+            scene,
+        );
+        for packet in [Packet::Single, Packet::Four, Packet::Eight, Packet::Sixteen] {
+            let method = Method {
+                accel: AccelSpec::EmbreeNative(NativeOptions {
+                    packet,
+                    quality: Quality::default(),
+                }),
+                beam: None,
+            };
+            let got = objects_seen(&grid, &method, scene);
+            let what = format!("{name}, packets of {}", packet.name());
+            // One sample in 10,000 everywhere but on rings-7, whose
+            // cylinders meet at joints seen edge-on: there Embree differs at
+            // 30 of 263,169 samples (1.1 in 10,000), each at a joint of two
+            // consecutive cylinders, where merely rounding the exact rays to
+            // f32 changes the first object at 218 samples.
+            let per_10000 = if name == "rings-7" { 2 } else { 1 };
+            let depth_tie = |i: usize, a: Option<u32>, b: Option<u32>| {
+                let ray = grid.ray((i % 513) as u32, (i / 513) as u32);
+                let t = |o: Option<u32>| o.and_then(|o| scene.objects[o as usize].intersect(&ray));
+                matches!((t(a), t(b)), (Some(x), Some(y)) if (x - y).abs() <= x.abs() * 1e-6)
+            };
+            assert_agrees_on_silhouettes(&exact, &got, 513, per_10000, depth_tie, &what);
+        }
+    }
+}
+
+#[test]
+fn stats_report_embree_build_quality_and_time() {
+    for (accel, geometry) in [("embree", "geometry"), ("embree-native", "triangles")] {
+        let out = octobeam(&[
+            "stats",
+            "scenes/gears-4.nff",
+            "--accel",
+            accel,
+            "--embree-quality",
+            "high",
+        ]);
+        succeeded(&out, accel);
+        let report: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+        let embree = &report["embree"];
+        assert_eq!(embree["build_quality"], "high", "{accel}: {report}");
+        assert!(embree.get(geometry).is_some(), "{accel}: {report}");
+        assert!(
+            report["build_seconds"].as_f64().is_some(),
+            "{accel}: {report}"
+        );
+    }
+}
