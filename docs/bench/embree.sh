@@ -6,8 +6,8 @@
 #                     packets of 4, 8 and 16: which is fastest
 #   primary-spp1/16   primary visibility alone
 #   render-spp1/16    whole renders (depth 5: shadows, reflections, refractions;
-#                     16 spp at 640x480, once)
-# About an hour and a half on two cores; pass extra bench flags after the
+#                     16 spp once, also at 640x480)
+# About an hour on two cores; pass extra bench flags after the
 # script's name (the packet sweep runs first: NativeOptions' default).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -27,6 +27,7 @@ bench --methods "$methods" --spp 1 --repeats 3 --out "$out/render-spp1" "$@"
 methods=beam+bvh-sah,beam,beam+bvh-wide,beam+embree,bvh-sah,bvh-wide,embree,embree-native
 bench --methods "$methods" --primary-only --spp 16 --repeats 3 --out "$out/primary-spp16" "$@"
 # Whole renders at 16 spp: the default, the fastest exact combinations and
-# Embree's own, once each, at 640x480 (a 1280x1024 one takes minutes each).
+# Embree's own, once each (a 1280x1024 one takes up to minutes), at
+# 1280x1024 and also 640x480 (the --resolutions given add to common's).
 methods=beam+bvh-sah,beam+embree,bvh-sah,embree,embree-native
 bench --methods "$methods" --spp 16 --repeats 1 --resolutions 640x480 --out "$out/render-spp16" "$@"
