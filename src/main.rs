@@ -99,7 +99,7 @@ struct ResolutionArgs {
 struct MethodArgs {
     /// How primary rays are traced: `beam` (in beams through an octree) or
     /// `rays` (one by one through --accel) [default: beam, the fastest exact
-    /// combination measured with --accel bvh-sah; see the README].
+    /// combination measured with --accel bvh-wide; see the README].
     #[arg(long, value_enum)]
     primary: Option<PrimaryArg>,
     /// The accelerator of every ray the primary stage does not trace: brute,
@@ -107,7 +107,7 @@ struct MethodArgs {
     /// bvh-gs, bvh-sah or bvh-wide (built with the `embree` feature also
     /// embree, exact, and embree-native, Embree's own f32 primitives); or
     /// `beam`, short for --primary beam --accel octree-links (the paper's
-    /// beam method) [default: bvh-sah].
+    /// beam method) [default: bvh-wide].
     #[arg(long, value_name = "ACCEL", value_parser = parse_accel)]
     accel: Option<AccelChoice>,
     #[command(flatten)]
@@ -490,7 +490,7 @@ struct BenchArgs {
     /// grid, bvh-gs, bvh-sah, bvh-wide), beam+ACCEL for primary rays in beams and the
     /// rest through ACCEL, or beam for the paper's beam method
     /// (beam+octree-links) [default: every accelerator, beam and the default
-    /// method beam+bvh-sah; with --quick the paper's four: bvh-gs,
+    /// method beam+bvh-wide; with --quick the paper's four: bvh-gs,
     /// octree-samet, octree-links, beam].
     #[arg(long, alias = "accels", value_delimiter = ',', value_name = "METHOD,...",
           value_parser = parse_method)]

@@ -71,9 +71,9 @@ impl MethodName {
     pub const PAPER_BEAM: MethodName = MethodName::beam(AccelKind::OctreeLinks);
 
     /// The default of `render` and `hits`, and a row of the bench's paper
-    /// matrix: the fastest exact combination by measurement
-    /// (`docs/design/defaults.md`, "The default method").
-    pub const DEFAULT: MethodName = MethodName::beam(AccelKind::BvhSah);
+    /// matrix: the fastest exact combination by measurement, beams and the
+    /// wide BVH (`docs/design/defaults.md`, "The default method").
+    pub const DEFAULT: MethodName = MethodName::beam(AccelKind::BvhWide);
 
     /// Every ray-by-ray method, then the paper's beam method, then beams
     /// with each other accelerator.

@@ -159,10 +159,10 @@ fn render_stats_prints_json() {
     assert!(number("/rays/reflected") > 0.0);
     assert!(number("/rays/refracted") > 0.0);
     assert!(number("/intersection_tests") > 0.0);
-    // The default method: beams for primary rays, the SAH BVH for the rest.
-    assert_eq!(report["method"], "beam+bvh-sah");
+    // The default method: beams for primary rays, the wide BVH for the rest.
+    assert_eq!(report["method"], "beam+bvh-wide");
     assert_eq!(report["primary"], "beam");
-    assert_eq!(report["accel"], "bvh-sah");
+    assert_eq!(report["accel"], "bvh-wide");
     assert!(png.exists());
 }
 
@@ -398,8 +398,8 @@ fn info_prints_json_counts() {
 #[test]
 fn stats_prints_the_structure_report() {
     let report = json(&octobeam(&["stats", "scenes/balls-4.nff"]), "stats");
-    assert_eq!(report["method"], "beam+bvh-sah");
-    assert_eq!(report["accel"], "bvh-sah");
+    assert_eq!(report["method"], "beam+bvh-wide");
+    assert_eq!(report["accel"], "bvh-wide");
     assert_eq!(report["objects"], 7382);
     assert!(report["build_seconds"].as_f64().is_some());
     // All the memory of the method: the BVH, the beams' octree and links,

@@ -11,6 +11,12 @@
 //! `rtcOccluded1`; primary rays in packets of 4, 8 or 16
 //! (`rtcIntersect4/8/16` over 2x2, 4x2 or 4x4 samples, [`Packet`]).
 //!
+//! Secondary rays: a ray that starts on a surface (`t_min > 0`) starts at
+//! least [`SURFACE_OFFSET`] of the scene's diagonal past it, as Embree's
+//! users offset their rays: its origin and the f32 distance of the hit it
+//! starts from are only f32-precise, and octobeam's own offset (a billionth
+//! of the scene) would let it hit its own surface.
+//!
 //! Invariant: the object ids agree with brute force's on all but a few
 //! samples on silhouettes (`tests/embree.rs`).
 
@@ -19,7 +25,7 @@ use super::{
 };
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::{Cone, Primitive};
-use crate::math::{Ray, Vec3};
+use crate::math::{Aabb, Ray, Vec3};
 use crate::stats::RayCounters;
 use embree::sys;
 use std::time::Instant;
@@ -85,6 +91,10 @@ impl Default for NativeOptions {
         }
     }
 }
+
+/// The least start of a ray leaving a surface, relative to the scene's
+/// diagonal: a few hundred times f32's rounding of a hit point.
+const SURFACE_OFFSET: f64 = 1.0 / 16384.0;
 
 /// The cones of the cone geometry, in primitive order.
 type Cones = Vec<Cone>;
@@ -152,6 +162,8 @@ pub struct EmbreeNative<'s> {
     /// The cone geometry's boxes and cones (boxed, so that they stay put).
     cones: Box<UserData<Cones>>,
     options: NativeOptions,
+    /// The least `tnear` of a ray that leaves a surface.
+    surface_offset: f32,
     triangles: usize,
     build_seconds: f64,
 }
@@ -234,12 +246,17 @@ impl<'s> EmbreeNative<'s> {
             // SAFETY: as above.
             unsafe { CommittedScene::commit(&geometries, options.quality, false) }
         });
+        let diagonal = objects
+            .iter()
+            .fold(Aabb::EMPTY, |b, o| b.union(&o.bounds()))
+            .diagonal();
         EmbreeNative {
             objects,
             scene,
             owners,
             cones,
             options,
+            surface_offset: (diagonal * SURFACE_OFFSET) as f32,
             triangles: triangles.len(),
             build_seconds: start.elapsed().as_secs_f64(),
         }
@@ -270,13 +287,19 @@ unsafe fn set_buffer<T: Copy>(
     std::slice::from_raw_parts_mut(buffer as *mut T, data.len()).copy_from_slice(data);
 }
 
-/// Embree's ray for `ray`, in f32.
-fn embree_ray(ray: &Ray) -> sys::RTCRay {
+/// Embree's ray for `ray`, in f32, starting at least `surface_offset` past
+/// its origin when it leaves a surface.
+fn embree_ray(ray: &Ray, surface_offset: f32) -> sys::RTCRay {
+    let tnear = ray.t_min as f32;
     sys::RTCRay {
         org_x: ray.origin.x as f32,
         org_y: ray.origin.y as f32,
         org_z: ray.origin.z as f32,
-        tnear: ray.t_min as f32,
+        tnear: if tnear > 0.0 {
+            tnear.max(surface_offset)
+        } else {
+            tnear
+        },
         dir_x: ray.dir.x as f32,
         dir_y: ray.dir.y as f32,
         dir_z: ray.dir.z as f32,
@@ -301,7 +324,7 @@ macro_rules! packet {
         let mut packet: sys::$ty = unsafe { std::mem::zeroed() };
         let mut valid = Valid([0i32; $n]);
         for (lane, ray) in $rays.iter().enumerate() {
-            let r = embree_ray(ray);
+            let r = embree_ray(ray, $self.surface_offset);
             let p = &mut packet.ray;
             (p.org_x[lane], p.org_y[lane], p.org_z[lane]) = (r.org_x, r.org_y, r.org_z);
             (p.dir_x[lane], p.dir_y[lane], p.dir_z[lane]) = (r.dir_x, r.dir_y, r.dir_z);
@@ -329,7 +352,7 @@ impl Accelerator for EmbreeNative<'_> {
     fn intersect(&self, ray: &Ray, _counters: &mut RayCounters) -> Option<Hit> {
         let scene = self.scene.as_ref()?;
         let mut rayhit = sys::RTCRayHit {
-            ray: embree_ray(ray),
+            ray: embree_ray(ray, self.surface_offset),
             hit: NO_HIT,
         };
         let mut context = context(false);
@@ -346,7 +369,7 @@ impl Accelerator for EmbreeNative<'_> {
         let Some(scene) = &self.scene else {
             return false;
         };
-        let mut embree = embree_ray(ray);
+        let mut embree = embree_ray(ray, self.surface_offset);
         let mut context = context(false);
         // SAFETY: a committed scene and a valid ray.
         unsafe { sys::rtcOccluded1(scene.0, &mut context, &mut embree) };
