@@ -188,9 +188,9 @@ impl<'s> EmbreeExact<'s> {
         }
     }
 
-    /// Traces `ray` through Embree for `query`; `false` when the ray must
-    /// go to brute force instead (it misses the scene: `true`, nothing to
-    /// do).
+    /// Traces `ray` through Embree for `query`. Returns whether the query
+    /// was answered (a ray that misses the scene's box is: there is nothing
+    /// to find); `false` sends the ray to brute force.
     fn trace<Q: ObjectQuery>(
         &self,
         ray: &Ray,
