@@ -70,13 +70,16 @@ impl PrimaryVisibility for RayByRay<'_> {
         }
         // Blocks of bw x bh samples (smaller at the tile's edges), each
         // sample's cost its share of its block's.
+        let mut cells = Vec::with_capacity((bw * bh) as usize);
         let mut rays = Vec::with_capacity((bw * bh) as usize);
         let mut block_hits = vec![None; (bw * bh) as usize];
         for b0 in (tile.b0..tile.b1).step_by(bh as usize) {
             for a0 in (tile.a0..tile.a1).step_by(bw as usize) {
-                let cells: Vec<(u32, u32)> = (b0..(b0 + bh).min(tile.b1))
-                    .flat_map(|b| (a0..(a0 + bw).min(tile.a1)).map(move |a| (a, b)))
-                    .collect();
+                cells.clear();
+                cells.extend(
+                    (b0..(b0 + bh).min(tile.b1))
+                        .flat_map(|b| (a0..(a0 + bw).min(tile.a1)).map(move |a| (a, b))),
+                );
                 rays.clear();
                 rays.extend(cells.iter().map(|&(a, b)| grid.ray(a, b)));
                 let before = work(stats);

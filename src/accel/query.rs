@@ -21,6 +21,21 @@ pub(crate) trait ObjectQuery {
     /// Tests one object. `Break` ends the traversal; `Continue(t)` tells it
     /// to cull boxes entered beyond `t` from now on.
     fn test(&mut self, object: u32, counters: &mut RayCounters) -> ControlFlow<(), f64>;
+
+    /// Tests `objects` in order (a leaf's), lowering `cull` to each test's
+    /// cull distance; `Break` as soon as the query ends the traversal.
+    #[inline]
+    fn test_each(
+        &mut self,
+        objects: &[u32],
+        cull: &mut f64,
+        counters: &mut RayCounters,
+    ) -> ControlFlow<()> {
+        for &object in objects {
+            *cull = self.test(object, counters)?;
+        }
+        ControlFlow::Continue(())
+    }
 }
 
 /// The closest hit: the best by [`Hit::is_before`] of all objects tested.

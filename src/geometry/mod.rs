@@ -84,6 +84,13 @@ impl Primitive {
     }
 }
 
+/// The smallest box holding every object (empty for no objects).
+pub fn bounds_of(objects: &[Primitive]) -> Aabb {
+    objects
+        .iter()
+        .fold(Aabb::EMPTY, |b, o| b.union(&o.bounds()))
+}
+
 /// Roots of `a t^2 + b t + c = 0` in increasing order, computed in the
 /// cancellation-free form; `None` when there is no real root. A zero `a`
 /// degrades to the linear equation (one root, reported twice).

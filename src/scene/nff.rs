@@ -13,7 +13,7 @@
 
 use super::{Camera, CameraError, Light, Material, Scene, View};
 use crate::geometry::{Cone, ConeDefect, Polygon, PolygonDefect, Primitive, Sphere};
-use crate::math::{Aabb, Vec3};
+use crate::math::Vec3;
 
 /// Largest vertex count accepted for one polygon.
 pub const MAX_VERTICES: u64 = 1 << 20;
@@ -476,10 +476,7 @@ pub fn parse(bytes: &[u8], file: &str, options: &ParseOptions) -> Result<Scene> 
             colour: colour.unwrap_or(Vec3::splat(default_intensity)),
         })
         .collect();
-    let bounds = b
-        .objects
-        .iter()
-        .fold(Aabb::EMPTY, |acc, o| acc.union(&o.bounds()));
+    let bounds = crate::geometry::bounds_of(&b.objects);
     Ok(Scene {
         objects: b.objects,
         object_material: b.object_material,

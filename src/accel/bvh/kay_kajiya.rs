@@ -22,7 +22,6 @@ use crate::math::Ray;
 use crate::stats::RayCounters;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-use std::ops::ControlFlow;
 
 /// Initial capacity of the queue, enough for most rays without regrowing.
 const QUEUE_CAPACITY: usize = 64;
@@ -82,9 +81,9 @@ impl Traversal for GoldsmithSalmonBvh<'_> {
             match target {
                 Target::Object(object) => {
                     counters.leaves_visited += 1;
-                    match query.test(object, counters) {
-                        ControlFlow::Break(()) => return,
-                        ControlFlow::Continue(t) => cull = t,
+                    let objects = std::slice::from_ref(&object);
+                    if query.test_each(objects, &mut cull, counters).is_break() {
+                        return;
                     }
                 }
                 Target::Node(node) => {

@@ -33,7 +33,6 @@ use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Ray, Vec3};
 use crate::stats::RayCounters;
-use std::ops::ControlFlow;
 
 /// Fewest and most bins per axis; requests outside are clamped.
 const MIN_BINS: u32 = 2;
@@ -420,11 +419,9 @@ impl SahBvh<'_> {
             if node.count > 0 {
                 counters.leaves_visited += 1;
                 let first = node.offset as usize;
-                for &object in &self.order[first..first + node.count as usize] {
-                    match query.test(object, counters) {
-                        ControlFlow::Break(()) => return,
-                        ControlFlow::Continue(t) => cull = t,
-                    }
+                let objects = &self.order[first..first + node.count as usize];
+                if query.test_each(objects, &mut cull, counters).is_break() {
+                    return;
                 }
             } else {
                 let (l, r) = self.children(current);

@@ -32,7 +32,6 @@ use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Ray};
 use crate::stats::RayCounters;
-use std::ops::ControlFlow;
 
 /// How a wide BVH tests a ray against a node's children.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -345,11 +344,9 @@ impl<const W: usize> Traversal for WideBvh<'_, W> {
             if current.count > 0 {
                 counters.leaves_visited += 1;
                 let first = current.child as usize;
-                for &object in &self.order[first..first + current.count as usize] {
-                    match query.test(object, counters) {
-                        ControlFlow::Break(()) => return,
-                        ControlFlow::Continue(t) => cull = t,
-                    }
+                let objects = &self.order[first..first + current.count as usize];
+                if query.test_each(objects, &mut cull, counters).is_break() {
+                    return;
                 }
             } else {
                 let node = &self.nodes[current.child as usize];

@@ -24,11 +24,12 @@
 //! (an origin some `2^30` scene sizes away) is answered by brute force.
 
 use super::{
-    context, f32_down, f32_up, user_geometry, CommittedScene, Lanes, Quality, UserData, NO_HIT,
+    context, f32_up, outward_bounds, user_geometry, CommittedScene, Lanes, Quality, UserData,
+    NO_HIT,
 };
 use crate::accel::query::{AnyHit, ClosestHit, ObjectQuery};
 use crate::accel::{Accelerator, BruteForce, Hit};
-use crate::geometry::Primitive;
+use crate::geometry::{bounds_of, Primitive};
 use crate::math::{Aabb, Ray, Vec3};
 use crate::stats::RayCounters;
 use embree::sys;
@@ -54,9 +55,7 @@ struct Frame {
 
 impl Frame {
     fn of(objects: &[Primitive]) -> Frame {
-        let scene = objects
-            .iter()
-            .fold(Aabb::EMPTY, |b, o| b.union(&o.bounds()));
+        let scene = bounds_of(objects);
         let centre = scene.centre();
         let half = scene.extent().max_component() * 0.5;
         let scale = if half > 0.0 && (1.0 / half).is_finite() {
@@ -73,21 +72,9 @@ impl Frame {
 
     /// A world box in Embree's coordinates, grown and rounded outward.
     fn embree_box(&self, b: &Aabb) -> sys::RTCBounds {
-        let map = |x: f64, c: f64| (x - c) * self.scale;
-        let (lo, hi) = (b.min, b.max);
-        let c = self.centre;
-        super::bounds(
-            [
-                f32_down(map(lo.x, c.x) - MARGIN),
-                f32_down(map(lo.y, c.y) - MARGIN),
-                f32_down(map(lo.z, c.z) - MARGIN),
-            ],
-            [
-                f32_up(map(hi.x, c.x) + MARGIN),
-                f32_up(map(hi.y, c.y) + MARGIN),
-                f32_up(map(hi.z, c.z) + MARGIN),
-            ],
-        )
+        let map = |p: Vec3| (p - self.centre) * self.scale;
+        let margin = Vec3::splat(MARGIN);
+        outward_bounds(&Aabb::new(map(b.min) - margin, map(b.max) + margin))
     }
 }
 

@@ -29,6 +29,7 @@ mod native;
 pub use exact::EmbreeExact;
 pub use native::{EmbreeNative, NativeOptions, Packet};
 
+use crate::math::Aabb;
 use embree::sys;
 use std::sync::OnceLock;
 
@@ -194,16 +195,16 @@ fn f32_up(x: f64) -> f32 {
     }
 }
 
-/// An Embree box.
-fn bounds(lower: [f32; 3], upper: [f32; 3]) -> sys::RTCBounds {
+/// The Embree box holding `b`: its corners rounded outward to `f32`.
+fn outward_bounds(b: &Aabb) -> sys::RTCBounds {
     sys::RTCBounds {
-        lower_x: lower[0],
-        lower_y: lower[1],
-        lower_z: lower[2],
+        lower_x: f32_down(b.min.x),
+        lower_y: f32_down(b.min.y),
+        lower_z: f32_down(b.min.z),
         align0: 0.0,
-        upper_x: upper[0],
-        upper_y: upper[1],
-        upper_z: upper[2],
+        upper_x: f32_up(b.max.x),
+        upper_y: f32_up(b.max.y),
+        upper_z: f32_up(b.max.z),
         align1: 0.0,
     }
 }

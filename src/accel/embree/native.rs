@@ -24,8 +24,8 @@ use super::{
     check, context, device, user_geometry, CommittedScene, Lanes, Quality, UserData, NO_HIT,
 };
 use crate::accel::{Accelerator, Hit};
-use crate::geometry::{Cone, Primitive};
-use crate::math::{Aabb, Ray, Vec3};
+use crate::geometry::{bounds_of, Cone, Primitive};
+use crate::math::{Ray, Vec3};
 use crate::stats::RayCounters;
 use embree::sys;
 use std::time::Instant;
@@ -196,13 +196,7 @@ impl<'s> EmbreeNative<'s> {
                     }));
                 }
                 Primitive::Cone(c) => {
-                    let b = c.bounds();
-                    let down = |x: f64| super::f32_down(x);
-                    let up = |x: f64| super::f32_up(x);
-                    cones.boxes.push(super::bounds(
-                        [down(b.min.x), down(b.min.y), down(b.min.z)],
-                        [up(b.max.x), up(b.max.y), up(b.max.z)],
-                    ));
+                    cones.boxes.push(super::outward_bounds(&c.bounds()));
                     cones.data.push(c.clone());
                     cone_owners.push(index);
                 }
@@ -246,10 +240,7 @@ impl<'s> EmbreeNative<'s> {
             // SAFETY: as above.
             unsafe { CommittedScene::commit(&geometries, options.quality, false) }
         });
-        let diagonal = objects
-            .iter()
-            .fold(Aabb::EMPTY, |b, o| b.union(&o.bounds()))
-            .diagonal();
+        let diagonal = bounds_of(objects).diagonal();
         EmbreeNative {
             objects,
             scene,

@@ -126,9 +126,7 @@ pub struct GrownBounds {
 
 impl GrownBounds {
     pub fn new(objects: &[Primitive]) -> GrownBounds {
-        let scene = objects
-            .iter()
-            .fold(Aabb::EMPTY, |b, o| b.union(&o.bounds()));
+        let scene = crate::geometry::bounds_of(objects);
         let margin = if scene.is_empty() {
             1e-9
         } else {
