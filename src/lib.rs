@@ -20,6 +20,8 @@
 //!   accelerator, by name; the default method.
 //! - [`render`]: Whitted shading, tiles, image output.
 //! - [`hits`]: the first-hit dump for cross-checking renderers.
+//! - [`part`]: region files, the parts of an image rendered apart, and
+//!   their exact merge.
 //! - [`bench`]: the paper's experiments: the matrix, its tables and plots.
 //!
 //! ```
@@ -43,6 +45,7 @@ pub mod limits;
 pub mod math;
 pub mod method;
 pub mod output;
+pub mod part;
 pub mod random;
 pub mod render;
 pub mod sampling;

@@ -11,10 +11,15 @@ use octobeam::bench::{self, Bench, BenchConfig, BenchProgress, Provenance};
 use octobeam::limits::{self, MemoryLimit};
 use octobeam::method::{Method, MethodName, PrimaryKind};
 use octobeam::output;
+use octobeam::part::merge::{self, Merged};
+use octobeam::part::{self as region_file, PartHeader, PartReader, PartSeconds, RenderRecord};
+use octobeam::render::image::{BitDepth, Image};
+use octobeam::render::region::{self, Region};
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::generate::{Generator, DEFAULT_SEED};
 use octobeam::scene::nff::MAX_RESOLUTION;
 use octobeam::scene::{Camera, ParseOptions, Scene};
+use octobeam::stats::TraceStats;
 use serde_json::json;
 use std::error::Error;
 use std::io::IsTerminal;
@@ -46,6 +51,9 @@ enum Command {
     Stats(StatsArgs),
     /// Write one of the paper's generated scenes as NFF.
     Gen(GenArgs),
+    /// Merge region files (render --region or --region-of, -o PART.region)
+    /// into the whole image, checking that they cover it exactly once.
+    Merge(MergeArgs),
     /// Run the paper's experiments (or another matrix of scenes, methods,
     /// resolutions and samples per pixel); write tables and SVG plots.
     Bench(BenchArgs),
@@ -82,6 +90,80 @@ impl MemoryArgs {
 fn parse_memory(s: &str) -> Result<u64, String> {
     limits::parse_bytes(s)
         .ok_or_else(|| format!("expected a positive size in bytes such as 512M or 8G, found '{s}'"))
+}
+
+/// Which pixels to render.
+#[derive(Args)]
+struct RegionArgs {
+    /// Render only the pixels from column X0 and row Y0 up to (not
+    /// including) column X1 and row Y1 of the image, each bitwise as in the
+    /// whole render (row 0 at the top).
+    #[arg(long, value_name = "X0,Y0,X1,Y1", conflicts_with = "region_of")]
+    region: Option<Region>,
+    /// Render part I (from 1) of N balanced parts of the image: bands of
+    /// rows of tiles, for job arrays (`--region-of $SLURM_ARRAY_TASK_ID/N`).
+    #[arg(long, value_name = "I/N", value_parser = region::parse_part)]
+    region_of: Option<(u32, u32)>,
+}
+
+impl RegionArgs {
+    /// The region asked for in a `width` x `height` image of tiles of
+    /// `tile` pixels, checked to fit it; `None` for the whole image.
+    fn region(&self, width: u32, height: u32, tile: u32) -> Result<Option<Region>, Box<dyn Error>> {
+        let region = match (self.region, self.region_of) {
+            (Some(region), _) => region,
+            (None, Some((index, parts))) => Region::part(index, parts, width, height, tile)?,
+            (None, None) => return Ok(None),
+        };
+        region.check_within(width, height)?;
+        Ok(Some(region))
+    }
+}
+
+/// How images are written.
+#[derive(Args)]
+struct ImageArgs {
+    /// Bits per channel of PNG and PPM output (clamped to [0, 1]); PFM is
+    /// always 32-bit float, unclamped [default: 8].
+    #[arg(long, value_name = "8|16", value_parser = parse_bit_depth)]
+    bit_depth: Option<BitDepth>,
+}
+
+fn parse_bit_depth(s: &str) -> Result<BitDepth, String> {
+    match s {
+        "8" => Ok(BitDepth::Eight),
+        "16" => Ok(BitDepth::Sixteen),
+        _ => Err(format!("expected 8 or 16 bits per channel, found '{s}'")),
+    }
+}
+
+impl ImageArgs {
+    /// Refuses a bit depth for a format that has none, before any work.
+    fn check(&self, output: &Path) -> CliResult {
+        let float = region_file::is_region_path(output)
+            || output
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("pfm"));
+        if float && self.bit_depth.is_some() {
+            return Err(format!(
+                "{}: --bit-depth is for PNG and PPM output; PFM and region files keep floats",
+                output.display()
+            )
+            .into());
+        }
+        Ok(())
+    }
+
+    /// Writes `image` to `output`: a region file (with `header`) for a
+    /// name ending in `.region`, else PNG, PPM or PFM by the name.
+    fn save(&self, output: &Path, image: &Image, header: &PartHeader) -> CliResult {
+        if region_file::is_region_path(output) {
+            return region_file::write(output, header, image).map_err(|e| {
+                format!("{}: cannot write the region file: {e}", output.display()).into()
+            });
+        }
+        Ok(image.save_with(output, self.bit_depth.unwrap_or_default())?)
+    }
 }
 
 #[derive(Args)]
@@ -386,11 +468,22 @@ struct RenderArgs {
     /// optionally NAME:SEED) or an SPD name (teapot-6 for
     /// scenes/teapot-6.nff); omitted, the built-in default scene.
     scene: Option<PathBuf>,
-    /// Output image: PNG, or PPM when the name ends in .ppm.
+    /// Output image: PNG, PPM when the name ends in .ppm, PFM (32-bit
+    /// float, unclamped) in .pfm, a region file for `octobeam merge` in
+    /// .region.
     #[arg(short, long, default_value = "octobeam.png")]
     output: PathBuf,
     #[command(flatten)]
+    image: ImageArgs,
+    #[command(flatten)]
     resolution: ResolutionArgs,
+    #[command(flatten)]
+    region: RegionArgs,
+    /// With a region file as output: if it exists, is complete and holds
+    /// this region of this render, leave it and exit (to finish a render
+    /// whose parts were cut short, run them all again with this).
+    #[arg(long)]
+    skip_existing: bool,
     #[command(flatten)]
     method: MethodArgs,
     /// Samples per pixel, a square number k*k on a regular sub-lattice.
@@ -435,6 +528,8 @@ struct HitsArgs {
     #[command(flatten)]
     resolution: ResolutionArgs,
     #[command(flatten)]
+    region: RegionArgs,
+    #[command(flatten)]
     method: MethodArgs,
     /// Print only the number of rays that hit.
     #[arg(long)]
@@ -443,6 +538,24 @@ struct HitsArgs {
     memory: MemoryArgs,
     #[command(flatten)]
     scene_args: SceneArgs,
+}
+
+#[derive(Args)]
+struct MergeArgs {
+    /// Region files that together cover one render's image exactly once.
+    #[arg(required = true, value_name = "PART")]
+    parts: Vec<PathBuf>,
+    /// Output image: PNG, PPM (.ppm), PFM (.pfm) or a region file of the
+    /// whole image (.region).
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    image: ImageArgs,
+    /// Print the summed counters of the parts as JSON on stdout.
+    #[arg(long)]
+    stats: bool,
+    #[command(flatten)]
+    memory: MemoryArgs,
 }
 
 #[derive(Args)]
@@ -597,6 +710,7 @@ fn main() -> ExitCode {
         Command::Info(args) => run_info(args),
         Command::Stats(args) => run_stats(args),
         Command::Gen(args) => run_gen(args),
+        Command::Merge(args) => run_merge(args),
         Command::Bench(args) => run_bench(args),
     };
     match result {
@@ -727,18 +841,29 @@ fn run_render(args: RenderArgs) -> CliResult {
         tile_pixels: args.tile,
         show: args.show,
         time_phases: args.stats,
+        region: args.region.region(width, height, args.tile)?,
     };
     settings.check(&args.memory.limit())?;
+    let region = settings.region()?;
+    args.image.check(&args.output)?;
     refuse_to_overwrite(&args.output, args.scene.as_deref())?;
     let grid = settings.sample_grid(&scene)?;
     let method = args.method.method()?;
+    let record = RenderRecord::new(&scene, &settings, &method);
+    if args.skip_existing && already_rendered(&args.output, &record, &region)? {
+        eprintln!(
+            "{}: already holds the region {region} of this render; skipped",
+            args.output.display()
+        );
+        return Ok(());
+    }
     let pool = thread_pool(args.threads)?;
     let (output, build_seconds, structure) = pool
         .install(|| -> Result<_, Box<dyn Error + Send + Sync>> {
             let start = Instant::now();
             let built = method.build(&scene.objects);
             let build_seconds = start.elapsed().as_secs_f64();
-            let tiles = grid.tiles(settings.tile_pixels).len() as u64;
+            let tiles = render::region_tiles(&grid, settings.tile_pixels, &region).len() as u64;
             let progress = Progress::new(
                 2 * tiles,
                 "{msg} [{bar:40}] {pos}/{len} tiles, {eta} left",
@@ -751,44 +876,122 @@ fn run_render(args: RenderArgs) -> CliResult {
             Ok((output, build_seconds, built.structure()))
         })
         .map_err(|e| e as Box<dyn Error>)?;
+    let scene_name = args
+        .scene
+        .as_ref()
+        .map_or("<default scene>".to_string(), |p| p.display().to_string());
+    let header = PartHeader {
+        render: record,
+        scene: scene_name.clone(),
+        region,
+        counters: output.stats,
+        seconds: PartSeconds {
+            build: build_seconds,
+            primary_visibility: output.primary_seconds,
+            shading: output.shading_seconds,
+        },
+    };
     let start = Instant::now();
-    output.image.save(&args.output)?;
+    args.image.save(&args.output, &output.image, &header)?;
     let write_seconds = start.elapsed().as_secs_f64();
     if args.stats {
-        let s = &output.stats;
-        let report = json!({
-            "scene": args.scene.as_ref().map_or("<default scene>".to_string(), |p| p.display().to_string()),
+        let mut report = json!({
+            "scene": scene_name,
             "method": method.name().to_string(),
             "primary": method.name().primary.name(),
             "accel": method.name().accel.name(),
             "width": width,
             "height": height,
+            "region": region_json(&region),
             "spp": args.spp,
             "threads": pool.current_num_threads(),
-            "rays": {
-                "primary": s.primary.rays,
-                "shadow": s.shadow.rays,
-                "reflected": s.reflected.rays,
-                "refracted": s.refracted.rays,
-            },
-            "primary_hits": s.primary_hits,
-            "shadow_blocked": s.shadow_blocked,
-            "intersection_tests": s.intersection_tests(),
-            "counters": s,
-            "beam_phase_shares": s.beam.phase_shares().iter().map(|&(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
-            "structure": structure,
-            "seconds": {
-                "parse": parse_seconds,
-                "build": build_seconds,
-                "primary_visibility": output.primary_seconds,
-                "shading": output.shading_seconds,
-                "write": write_seconds,
-                "total": total.elapsed().as_secs_f64(),
-            },
         });
+        extend_json(&mut report, counters_json(&output.stats));
+        extend_json(
+            &mut report,
+            json!({
+                "structure": structure,
+                "seconds": {
+                    "parse": parse_seconds,
+                    "build": build_seconds,
+                    "primary_visibility": output.primary_seconds,
+                    "shading": output.shading_seconds,
+                    "write": write_seconds,
+                    "total": total.elapsed().as_secs_f64(),
+                },
+            }),
+        );
         print_json(&report)?;
     }
     Ok(())
+}
+
+/// For `--skip-existing`: whether `output` is a complete region file of
+/// `region` of the render `record`; an error if it exists but is not.
+fn already_rendered(
+    output: &Path,
+    record: &RenderRecord,
+    region: &Region,
+) -> Result<bool, Box<dyn Error>> {
+    if !region_file::is_region_path(output) {
+        return Err(format!(
+            "{}: --skip-existing is for region files (a name ending in .region)",
+            output.display()
+        )
+        .into());
+    }
+    if !output.exists() {
+        return Ok(false);
+    }
+    let advice = "remove it, or drop --skip-existing to render it again";
+    let header = PartReader::open(output)
+        .map_err(|e| format!("{e}; it exists but is no complete region file: {advice}"))?
+        .header;
+    if let Some((field, there, here)) = header.render.difference(record) {
+        return Err(format!(
+            "{}: holds a part of another render (its {field} is {there}, this render's is \
+             {here}): {advice}",
+            output.display()
+        )
+        .into());
+    }
+    if header.region != *region {
+        return Err(format!(
+            "{}: holds the region {} of this render, not {region}: {advice}",
+            output.display(),
+            header.region
+        )
+        .into());
+    }
+    Ok(true)
+}
+
+fn region_json(region: &Region) -> serde_json::Value {
+    json!([region.x0, region.y0, region.x1, region.y1])
+}
+
+/// The counters of a render, as `--stats` reports them.
+fn counters_json(s: &TraceStats) -> serde_json::Value {
+    json!({
+        "rays": {
+            "primary": s.primary.rays,
+            "shadow": s.shadow.rays,
+            "reflected": s.reflected.rays,
+            "refracted": s.refracted.rays,
+        },
+        "primary_hits": s.primary_hits,
+        "shadow_blocked": s.shadow_blocked,
+        "intersection_tests": s.intersection_tests(),
+        "counters": s,
+        "beam_phase_shares": s.beam.phase_shares().iter().map(|&(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+    })
+}
+
+/// Adds the fields of the object `more` to the object `report`.
+fn extend_json(report: &mut serde_json::Value, more: serde_json::Value) {
+    if let (Some(map), serde_json::Value::Object(more)) = (report.as_object_mut(), more) {
+        map.extend(more);
+    }
 }
 
 fn run_hits(args: HitsArgs) -> CliResult {
@@ -797,21 +1000,62 @@ fn run_hits(args: HitsArgs) -> CliResult {
     let settings = RenderSettings {
         width,
         height,
+        region: args.region.region(width, height, octobeam::hits::TILE)?,
         ..RenderSettings::for_scene(&scene)
     };
     settings.check(&args.memory.limit())?;
+    let region = settings.region()?;
     if let Some(path) = &args.output {
         refuse_to_overwrite(path, Some(&args.scene))?;
     }
     let grid = settings.sample_grid(&scene)?;
     let method = args.method.method()?.build(&scene.objects);
-    let hits = octobeam::hits::pixel_hits(&grid, &method);
+    let hits = octobeam::hits::region_hits(&grid, &method, &region);
     if args.summary {
         print_line(&hits.iter().filter(|h| h.is_some()).count().to_string())?;
     }
     if let Some(path) = &args.output {
-        output::write_bytes(path, &octobeam::hits::encode(width, height, &hits))
+        let dump = octobeam::hits::encode(width, height, &region, &hits);
+        output::write_bytes(path, &dump)
             .map_err(|e| format!("{}: cannot write the dump: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn run_merge(args: MergeArgs) -> CliResult {
+    let start = Instant::now();
+    args.image.check(&args.output)?;
+    if let Some(part) = args.parts.iter().find(|p| same_file(p, &args.output)) {
+        return Err(format!(
+            "{}: is the part {} being merged; refusing to overwrite it (choose another -o)",
+            args.output.display(),
+            part.display()
+        )
+        .into());
+    }
+    let Merged { header, image } = merge::merge(&args.parts, &args.memory.limit())?;
+    args.image.save(&args.output, &image, &header)?;
+    if args.stats {
+        let r = &header.render;
+        let mut report = json!({
+            "scene": header.scene,
+            "method": r.method,
+            "width": r.width,
+            "height": r.height,
+            "spp": r.spp,
+            "parts": args.parts.len(),
+        });
+        extend_json(&mut report, counters_json(&header.counters));
+        extend_json(
+            &mut report,
+            json!({
+                "seconds": {
+                    "parts": header.seconds,
+                    "merge": start.elapsed().as_secs_f64(),
+                },
+            }),
+        );
+        print_json(&report)?;
     }
     Ok(())
 }
@@ -1036,11 +1280,9 @@ fn print_line(text: &str) -> CliResult {
 /// Refuses an output path that is the scene file being read (the file the
 /// scene's name resolves to, by device and inode: links and hard links too).
 fn refuse_to_overwrite(output: &Path, scene: Option<&Path>) -> CliResult {
-    use std::os::unix::fs::MetadataExt;
-    let identity = |path: &Path| std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()));
     let same = scene
         .and_then(Scene::file_of)
-        .is_some_and(|file| identity(&file).is_some() && identity(&file) == identity(output));
+        .is_some_and(|file| same_file(&file, output));
     if same {
         return Err(format!(
             "{}: is the scene being read; refusing to overwrite it (choose another -o)",
@@ -1049,6 +1291,14 @@ fn refuse_to_overwrite(output: &Path, scene: Option<&Path>) -> CliResult {
         .into());
     }
     Ok(())
+}
+
+/// Whether two paths name one existing file (by device and inode: links
+/// and hard links too).
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let identity = |path: &Path| std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()));
+    identity(a).is_some() && identity(a) == identity(b)
 }
 
 fn print_json(value: &serde_json::Value) -> CliResult {

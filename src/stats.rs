@@ -2,11 +2,11 @@
 //! plain integers in structs passed by `&mut`, added with `AddAssign` after a
 //! parallel fold, so traversal never touches an atomic or a global.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::ops::AddAssign;
 
 /// What the rays of one kind cost.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RayCounters {
     /// Rays traced.
     pub rays: u64,
@@ -43,7 +43,7 @@ impl AddAssign for RayCounters {
 }
 
 /// What the beam tracer did (`docs/design/beam-tracer.md`, "What is counted").
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct BeamCounters {
     /// Beams created: initial beams and every beam entering a cell.
     pub beams_created: u64,
@@ -125,7 +125,7 @@ pub enum RayKind {
 }
 
 /// All counters of a render.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TraceStats {
     pub primary: RayCounters,
     pub shadow: RayCounters,

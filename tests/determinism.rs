@@ -10,30 +10,16 @@
 //! order; counters are integers.
 
 use octobeam::accel::AccelKind;
-use octobeam::method::{Method, MethodName};
-use octobeam::render::{self, RenderOutput, RenderSettings};
+use octobeam::method::MethodName;
+use octobeam::render::{RenderOutput, RenderSettings};
 use octobeam::scene::Scene;
 use octobeam::stats::TraceStats;
 
 mod common;
 
-const BRUTE: MethodName = MethodName::rays(AccelKind::Brute);
+use common::render_in_pool;
 
-fn render_in_pool(
-    scene: &Scene,
-    settings: &RenderSettings,
-    threads: usize,
-    method: MethodName,
-) -> RenderOutput {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| {
-        let method = Method::of(method).build(&scene.objects);
-        render::render(scene, method.accel(), &method, settings, &|| {}).unwrap()
-    })
-}
+const BRUTE: MethodName = MethodName::rays(AccelKind::Brute);
 
 /// Everything a render produces that must be reproducible.
 #[derive(Debug, PartialEq)]
@@ -68,6 +54,7 @@ fn check(scene: &Scene, what: &str, width: u32, height: u32, spp: u32, jitter: O
         tile_pixels,
         show: None,
         time_phases: false,
+        region: None,
     };
     let mut reference: Option<Fingerprint> = None;
     for tile in [16, 7, 1, 1000] {
@@ -159,6 +146,7 @@ fn seeds_matter() {
         tile_pixels: 16,
         show: None,
         time_phases: false,
+        region: None,
     };
     let regular = fingerprint(&render_in_pool(&scene, &settings(None), 2, BRUTE));
     let a = fingerprint(&render_in_pool(&scene, &settings(Some(1)), 2, BRUTE));

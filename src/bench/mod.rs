@@ -671,6 +671,7 @@ impl Bench {
             tile_pixels: self.config.tile_pixels,
             show: None,
             time_phases: false,
+            region: None,
         }
     }
 

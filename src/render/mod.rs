@@ -1,11 +1,14 @@
 //! The renderer: primary visibility for every tile, then Whitted shading of
-//! every sample, then a box filter into pixels.
+//! every sample, then a box filter into pixels; of the whole image or of a
+//! region of it ([`region`]).
 //!
 //! Tiles run in parallel on rayon's current pool; each keeps its own
 //! counters, and results are gathered in tile order, so the image and the
-//! counters are the same for every thread count.
+//! counters are the same for every thread count, and a region's pixels
+//! are those of the whole render.
 
 pub mod image;
+pub mod region;
 pub mod show;
 pub mod whitted;
 
@@ -18,6 +21,7 @@ use crate::stats::TraceStats;
 use crate::visibility::{PrimaryVisibility, SampleTrace};
 use image::Image;
 use rayon::prelude::*;
+use region::{Region, RegionError};
 use std::time::Instant;
 use whitted::Whitted;
 
@@ -38,6 +42,8 @@ pub struct RenderSettings {
     pub show: Option<show::Show>,
     /// Time the stages' phases into the counters (`--stats`).
     pub time_phases: bool,
+    /// Render only these pixels of the image (`None`: all of them).
+    pub region: Option<Region>,
 }
 
 impl RenderSettings {
@@ -52,7 +58,22 @@ impl RenderSettings {
             tile_pixels: 16,
             show: None,
             time_phases: false,
+            region: None,
         }
+    }
+
+    /// The pixels to render: the region asked for, once it fits the image
+    /// (and is no picture of `--show`, whose scale is the whole image's),
+    /// or the whole image.
+    pub fn region(&self) -> Result<Region, RenderError> {
+        let Some(region) = self.region else {
+            return Ok(Region::whole(self.width, self.height));
+        };
+        region.check_within(self.width, self.height)?;
+        if self.show.is_some() && !region.is_whole(self.width, self.height) {
+            return Err(RenderError::ShowOfRegion);
+        }
+        Ok(region)
     }
 
     /// Checks every size against [`crate::limits`], and the memory the
@@ -79,12 +100,21 @@ impl RenderSettings {
             1,
             most,
         )?;
-        let needed = limits::render_bytes(self.width, self.height, self.spp, self.show.is_some());
+        // A region holds the samples of the tiles it meets: at most a tile
+        // more on each side.
+        let (width, height) = match self.region {
+            Some(r) => (
+                (r.width() as u64 + 2 * self.tile_pixels as u64).min(self.width as u64) as u32,
+                (r.height() as u64 + 2 * self.tile_pixels as u64).min(self.height as u64) as u32,
+            ),
+            None => (self.width, self.height),
+        };
+        let needed = limits::render_bytes(width, height, self.spp, self.show.is_some());
         memory.check(
             || {
                 format!(
                     "a render of {}x{} pixels at {} samples per pixel",
-                    self.width, self.height, self.spp
+                    width, height, self.spp
                 )
             },
             needed,
@@ -107,12 +137,19 @@ pub enum RenderError {
     Camera(#[from] CameraError),
     #[error(transparent)]
     Limit(#[from] LimitError),
+    #[error(transparent)]
+    Region(#[from] RegionError),
+    #[error("--show pictures the whole image (its scale is the whole image's): it cannot go with a region")]
+    ShowOfRegion,
 }
 
-/// A rendered image with what it cost.
+/// A rendered image (of the region rendered) with what it cost.
 #[derive(Clone, Debug)]
 pub struct RenderOutput {
+    /// The region's pixels.
     pub image: Image,
+    /// Where the image lies in the whole one.
+    pub region: Region,
     pub stats: TraceStats,
     pub primary_seconds: f64,
     pub shading_seconds: f64,
@@ -137,18 +174,14 @@ pub fn trace_primary(
     time_phases: bool,
     progress: &(dyn Fn() + Sync),
 ) -> (Vec<TileHits>, TraceStats) {
-    let traced: Vec<(TileHits, TraceStats)> = grid
-        .tiles(tile_pixels)
-        .into_par_iter()
-        .map(|tile| {
-            let mut hits = Vec::new();
-            let mut traces = vec![SampleTrace::default(); if with_traces { tile.len() } else { 0 }];
-            let wanted = with_traces.then_some(traces.as_mut_slice());
-            let stats = trace_tile(grid, primary, &tile, &mut hits, wanted, time_phases);
-            progress();
-            (TileHits { tile, hits, traces }, stats)
-        })
-        .collect();
+    let traced = trace_tiles(
+        grid,
+        primary,
+        grid.tiles(tile_pixels),
+        with_traces,
+        time_phases,
+        progress,
+    );
     let mut total = TraceStats::default();
     let tiles = traced
         .into_iter()
@@ -158,6 +191,37 @@ pub fn trace_primary(
         })
         .collect();
     (tiles, total)
+}
+
+/// The tiles of a render of `region`: those of the whole render (tiles of
+/// `tile_pixels` pixels) that hold a pixel of it, in tile order.
+pub fn region_tiles(grid: &SampleGrid, tile_pixels: u32, region: &Region) -> Vec<Tile> {
+    let mut tiles = grid.tiles(tile_pixels);
+    tiles.retain(|t| region.meets(t, grid.k));
+    tiles
+}
+
+/// The first hits of each of `tiles`, in their order, each with its own
+/// counters.
+pub fn trace_tiles(
+    grid: &SampleGrid,
+    primary: &dyn PrimaryVisibility,
+    tiles: Vec<Tile>,
+    with_traces: bool,
+    time_phases: bool,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<(TileHits, TraceStats)> {
+    tiles
+        .into_par_iter()
+        .map(|tile| {
+            let mut hits = Vec::new();
+            let mut traces = vec![SampleTrace::default(); if with_traces { tile.len() } else { 0 }];
+            let wanted = with_traces.then_some(traces.as_mut_slice());
+            let stats = trace_tile(grid, primary, &tile, &mut hits, wanted, time_phases);
+            progress();
+            (TileHits { tile, hits, traces }, stats)
+        })
+        .collect()
 }
 
 /// The first hits of `tile` into `hits` (made the tile's length), with
@@ -201,8 +265,8 @@ pub fn count_primary(
 }
 
 /// Renders `scene` with `accel` for secondary rays and `primary` for first
-/// hits; with `settings.show`, pictures what primary visibility did instead
-/// of shading.
+/// hits, the whole image or `settings.region` of it; with `settings.show`,
+/// pictures what primary visibility did instead of shading.
 pub fn render(
     scene: &Scene,
     accel: &dyn Accelerator,
@@ -211,19 +275,31 @@ pub fn render(
     progress: &(dyn Fn() + Sync),
 ) -> Result<RenderOutput, RenderError> {
     let grid = settings.sample_grid(scene)?;
+    let region = settings.region()?;
+    let k = grid.k;
     let start = Instant::now();
-    let (tiles, mut stats) = trace_primary(
+    let traced = trace_tiles(
         &grid,
         primary,
-        settings.tile_pixels,
+        region_tiles(&grid, settings.tile_pixels, &region),
         settings.show.is_some(),
         settings.time_phases,
         progress,
     );
+    let mut stats = TraceStats::default();
+    let tiles: Vec<TileHits> = traced
+        .into_iter()
+        .map(|(tile, tile_stats)| {
+            if region.owns(&tile.tile, k) {
+                stats += tile_stats;
+            }
+            tile
+        })
+        .collect();
     let primary_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let k = grid.k;
+    let in_region = |&(a, b): &(u32, u32)| region.contains(a / k, b / k);
     let image = match settings.show {
         Some(show) => {
             let picture = show::Picture::new(show, &tiles);
@@ -232,15 +308,16 @@ pub fn render(
                 .map(|t| {
                     (
                         t.tile,
-                        t.traces
-                            .iter()
-                            .zip(&t.hits)
-                            .map(|(tr, h)| picture.colour(tr, h.is_some()))
+                        t.tile
+                            .cells()
+                            .zip(t.traces.iter().zip(&t.hits))
+                            .filter(|(cell, _)| in_region(cell))
+                            .map(|(_, (tr, h))| picture.colour(tr, h.is_some()))
                             .collect(),
                     )
                 })
                 .collect();
-            let mut image = box_filter(settings.width, settings.height, k, colours);
+            let mut image = box_filter(&region, k, colours);
             picture.draw_legend(&mut image);
             image
         }
@@ -254,6 +331,7 @@ pub fn render(
                         .tile
                         .cells()
                         .zip(t.hits)
+                        .filter(|(cell, _)| in_region(cell))
                         .map(|((a, b), hit)| {
                             shader.shade_primary(&grid.ray(a, b), hit, &mut tile_stats)
                         })
@@ -269,24 +347,32 @@ pub fn render(
                     (tile, colours)
                 })
                 .collect();
-            box_filter(settings.width, settings.height, k, colours)
+            box_filter(&region, k, colours)
         }
     };
     Ok(RenderOutput {
         image,
+        region,
         stats,
         primary_seconds,
         shading_seconds: start.elapsed().as_secs_f64(),
     })
 }
 
-/// The box filter: each pixel is the mean of its `k * k` samples.
-fn box_filter(width: u32, height: u32, k: u32, tiles: Vec<(Tile, Vec<Vec3>)>) -> Image {
-    let mut image = Image::new(width, height);
+/// The box filter: each pixel of `region` is the mean of its `k * k`
+/// samples; `tiles` hold the colours of their samples in the region, in
+/// sample order.
+fn box_filter(region: &Region, k: u32, tiles: Vec<(Tile, Vec<Vec3>)>) -> Image {
+    let mut image = Image::new(region.width(), region.height());
     let weight = 1.0 / (k * k) as f64;
     for (tile, colours) in tiles {
-        for ((a, b), colour) in tile.cells().zip(colours) {
-            image.pixels[((b / k) * width + a / k) as usize] += colour * weight;
+        let cells = tile
+            .cells()
+            .map(|(a, b)| (a / k, b / k))
+            .filter(|&(x, y)| region.contains(x, y));
+        for ((x, y), colour) in cells.zip(colours) {
+            let at = (y - region.y0) as usize * region.width() as usize + (x - region.x0) as usize;
+            image.pixels[at] += colour * weight;
         }
     }
     image

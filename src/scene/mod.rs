@@ -174,6 +174,36 @@ impl Scene {
         named.is_file().then_some(named)
     }
 
+    /// A 64-bit fingerprint of everything that decides the image (objects,
+    /// materials, lights, background and view): FNV-1a over their `Debug`
+    /// text, whose numbers print exactly (shortest round-trip), so that two
+    /// machines can tell whether they render the same scene, whatever
+    /// the file's name or layout.
+    pub fn fingerprint(&self) -> u64 {
+        use std::fmt::Write;
+        struct Fnv(u64);
+        impl Write for Fnv {
+            fn write_str(&mut self, s: &str) -> std::fmt::Result {
+                for byte in s.bytes() {
+                    self.0 = (self.0 ^ byte as u64).wrapping_mul(0x0100_0000_01b3);
+                }
+                Ok(())
+            }
+        }
+        let mut hash = Fnv(0xcbf2_9ce4_8422_2325);
+        let _ = write!(
+            hash,
+            "{:?}{:?}{:?}{:?}{:?}{:?}",
+            self.objects,
+            self.object_material,
+            self.materials,
+            self.lights,
+            self.background,
+            self.view
+        );
+        hash.0
+    }
+
     pub fn material_of(&self, object: u32) -> &Material {
         &self.materials[self.object_material[object as usize] as usize]
     }

@@ -104,3 +104,20 @@ pub fn assert_primary_exact(
         }
     }
 }
+
+/// Renders `scene` with `method` (default options) in a pool of `threads`.
+pub fn render_in_pool(
+    scene: &octobeam::scene::Scene,
+    settings: &octobeam::render::RenderSettings,
+    threads: usize,
+    method: octobeam::method::MethodName,
+) -> octobeam::render::RenderOutput {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let method = octobeam::method::Method::of(method).build(&scene.objects);
+        octobeam::render::render(scene, method.accel(), &method, settings, &|| {}).unwrap()
+    })
+}
