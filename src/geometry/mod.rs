@@ -8,6 +8,7 @@
 //! bit with brute force.
 
 mod cone;
+pub mod edge_bands;
 mod polygon;
 mod sphere;
 

@@ -5,6 +5,10 @@
 //! lies inside the polygon by the even–odd crossing rule (Haines, "Point in
 //! Polygon Strategies", Graphics Gems IV, 1994). The crossing rule is right for
 //! concave polygons, which the SPD gears contain; a triangle fan would not be.
+//! A point exactly on an edge or a vertex is inside or not by the rule's own
+//! arithmetic ([`edge_bands::crosses`]). Polygons of many vertices test only
+//! the edges of the point's band ([`edge_bands`]), which is the same decision
+//! bit for bit, so every method (brute force too) gets the same answer.
 //!
 //! Patches (`pp`) carry one normal per vertex. For shading the polygon is
 //! split by ear clipping (Meisters 1975) and the normal interpolated with
@@ -13,6 +17,7 @@
 //! Invariants: at least three vertices, non-zero area (Newell's normal is
 //! non-zero), unit `normal`, and for patches non-zero vertex normals.
 
+use super::edge_bands::{self, EdgeBands};
 use crate::math::{Aabb, Ray, Vec3};
 
 #[derive(Clone, Debug)]
@@ -28,6 +33,8 @@ pub struct Polygon {
     vertex_normals: Option<Vec<Vec3>>,
     /// Ear-clipping triangulation (indices into `vertices`), only for patches.
     triangles: Vec<[usize; 3]>,
+    /// The edges by bands of `v`, for polygons of many vertices.
+    bands: Option<EdgeBands>,
 }
 
 /// Why a polygon could not be built.
@@ -91,6 +98,7 @@ impl Polygon {
             Vec::new()
         };
         Ok(Polygon {
+            bands: EdgeBands::new(&projected),
             plane_offset: normal.dot(vertices[0]),
             vertices,
             projected,
@@ -109,6 +117,11 @@ impl Polygon {
 
     pub fn normal(&self) -> Vec3 {
         self.normal
+    }
+
+    /// The vertices projected onto the plane the inside test works in.
+    pub fn projected(&self) -> &[(f64, f64)] {
+        &self.projected
     }
 
     /// The polygon split into triangles by ear clipping (indices into
@@ -150,20 +163,14 @@ impl Polygon {
         (self.normal.dot(point) - self.plane_offset).abs()
     }
 
-    /// Even–odd crossing test of the projected point against the projected polygon.
+    /// Even–odd crossing test of the projected point against the projected
+    /// polygon: over the point's band of edges when the polygon has them.
     #[inline]
     fn contains_projected(&self, pu: f64, pv: f64) -> bool {
-        let mut inside = false;
-        let mut prev = self.projected[self.projected.len() - 1];
-        for &cur in &self.projected {
-            if (cur.1 > pv) != (prev.1 > pv)
-                && pu < (prev.0 - cur.0) * (pv - cur.1) / (prev.1 - cur.1) + cur.0
-            {
-                inside = !inside;
-            }
-            prev = cur;
+        match &self.bands {
+            Some(bands) => bands.contains(&self.projected, pu, pv),
+            None => edge_bands::crosses_all(&self.projected, pu, pv),
         }
-        inside
     }
 
     pub fn bounds(&self) -> Aabb {
