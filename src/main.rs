@@ -15,6 +15,7 @@ use octobeam::part::merge::{self, Merged};
 use octobeam::part::{self as region_file, PartHeader, PartReader, PartSeconds, RenderRecord};
 use octobeam::render::image::{BitDepth, Image};
 use octobeam::render::region::{self, Region};
+use octobeam::render::shadows::ShadowKind;
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::generate::{Generator, DEFAULT_SEED};
 use octobeam::scene::nff::MAX_RESOLUTION;
@@ -118,6 +119,16 @@ impl RegionArgs {
         region.check_within(width, height)?;
         Ok(Some(region))
     }
+}
+
+/// How shadow rays are answered.
+#[derive(Args)]
+struct ShadowArgs {
+    /// Shadow rays one by one through the accelerator (rays), or with the
+    /// last occluder per light and ray depth tested first (cache; Haines &
+    /// Greenberg 1986); the same answers either way [default: cache].
+    #[arg(long, value_enum, default_value_t = ShadowKind::default())]
+    shadows: ShadowKind,
 }
 
 /// How images are written.
@@ -504,6 +515,8 @@ struct RenderArgs {
     /// Screen tile side in pixels.
     #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
     tile: u32,
+    #[command(flatten)]
+    shadows: ShadowArgs,
     /// Print counters and phase times as JSON on stdout.
     #[arg(long)]
     stats: bool,
@@ -643,6 +656,8 @@ struct BenchArgs {
     /// Screen tile side in pixels.
     #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
     tile: u32,
+    #[command(flatten)]
+    shadows: ShadowArgs,
     #[command(flatten)]
     build: BuildArgs,
     #[command(flatten)]
@@ -842,6 +857,7 @@ fn run_render(args: RenderArgs) -> CliResult {
         show: args.show,
         time_phases: args.stats,
         region: args.region.region(width, height, args.tile)?,
+        shadows: args.shadows.shadows,
     };
     settings.check(&args.memory.limit())?;
     let region = settings.region()?;
@@ -904,6 +920,7 @@ fn run_render(args: RenderArgs) -> CliResult {
             "height": height,
             "region": region_json(&region),
             "spp": args.spp,
+            "shadows": settings.shadows.name(),
             "threads": pool.current_num_threads(),
         });
         extend_json(&mut report, counters_json(&output.stats));
@@ -981,6 +998,7 @@ fn counters_json(s: &TraceStats) -> serde_json::Value {
         },
         "primary_hits": s.primary_hits,
         "shadow_blocked": s.shadow_blocked,
+        "shadow_cache_hits": s.shadow_cache_hits,
         "intersection_tests": s.intersection_tests(),
         "counters": s,
         "beam_phase_shares": s.beam.phase_shares().iter().map(|&(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
@@ -1149,6 +1167,7 @@ fn run_bench(args: BenchArgs) -> CliResult {
     config.brute_limit = args.brute_limit;
     config.max_depth = args.max_depth;
     config.tile_pixels = args.tile;
+    config.shadows = args.shadows.shadows;
     config.memory_limit = args.memory.limit();
     config.paper_octree_rule = args.build.max_objects.is_none();
     config.parse = args.scene_args.parse_options();

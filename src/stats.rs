@@ -135,6 +135,9 @@ pub struct TraceStats {
     pub primary_hits: u64,
     /// Shadow rays that found a blocker.
     pub shadow_blocked: u64,
+    /// Shadow rays the shadow cache answered blocked by its cached object
+    /// (`--shadows cache`; counted in `shadow_blocked` too).
+    pub shadow_cache_hits: u64,
     /// The beam tracer's own counters (zero for ray-by-ray primary visibility).
     pub beam: BeamCounters,
     /// Whether the stages time their phases into these counters (the beam
@@ -178,6 +181,7 @@ impl AddAssign for TraceStats {
         self.refracted += o.refracted;
         self.primary_hits += o.primary_hits;
         self.shadow_blocked += o.shadow_blocked;
+        self.shadow_cache_hits += o.shadow_cache_hits;
         self.beam += o.beam;
         self.time_phases |= o.time_phases;
     }

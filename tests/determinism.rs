@@ -3,6 +3,10 @@
 //! value and every counter agree between thread pools of 1, 2 and 3 threads,
 //! for one and several samples per pixel, regular and jittered, and for
 //! several tile sizes (including 1 pixel and one tile larger than the image).
+//! (Counters that depend on the tiles by design, the beams' and the shadow
+//! cache's, which starts empty in every tile, are compared between thread
+//! counts at one tile size; brute force with shadow rays one by one across
+//! tile sizes too.)
 //!
 //! Why it holds: a sample's colour depends only on its lattice cell (the
 //! jitter is a hash of seed and cell), a pixel's samples always lie in one
@@ -11,6 +15,7 @@
 
 use octobeam::accel::AccelKind;
 use octobeam::method::MethodName;
+use octobeam::render::shadows::ShadowKind;
 use octobeam::render::{RenderOutput, RenderSettings};
 use octobeam::scene::Scene;
 use octobeam::stats::TraceStats;
@@ -55,6 +60,7 @@ fn check(scene: &Scene, what: &str, width: u32, height: u32, spp: u32, jitter: O
         show: None,
         time_phases: false,
         region: None,
+        shadows: ShadowKind::Rays,
     };
     let mut reference: Option<Fingerprint> = None;
     for tile in [16, 7, 1, 1000] {
@@ -78,12 +84,17 @@ fn check(scene: &Scene, what: &str, width: u32, height: u32, spp: u32, jitter: O
         }
     }
     let r = reference.unwrap();
-    // The default method: the same pixels to the bit, and its own counters
-    // the same for every thread count (its beams depend on the tiles).
+    // The default method with the default shadow stage (the cache): the
+    // same pixels to the bit, and its own counters the same for every
+    // thread count (its beams and caches depend on the tiles).
     let runs = [(16, 1), (16, 3), (7, 2)].map(|(tile, threads)| {
+        let settings = RenderSettings {
+            shadows: ShadowKind::default(),
+            ..settings(tile)
+        };
         fingerprint(&render_in_pool(
             scene,
-            &settings(tile),
+            &settings,
             threads,
             MethodName::DEFAULT,
         ))
@@ -147,6 +158,7 @@ fn seeds_matter() {
         show: None,
         time_phases: false,
         region: None,
+        shadows: Default::default(),
     };
     let regular = fingerprint(&render_in_pool(&scene, &settings(None), 2, BRUTE));
     let a = fingerprint(&render_in_pool(&scene, &settings(Some(1)), 2, BRUTE));

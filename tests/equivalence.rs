@@ -15,6 +15,7 @@ use octobeam::accel::{
     AccelKind, AccelSpec, Accelerator, Grid, Hit, InsertionOrder, SahOptions, WideOptions,
 };
 use octobeam::beam::{BeamNeighbours, BeamOptions};
+use octobeam::geometry::Primitive;
 use octobeam::math::{Aabb, Ray, Vec3};
 use octobeam::method::{Method, MethodName};
 use octobeam::random::SplitMix64;
@@ -130,7 +131,13 @@ fn assert_matches_brute(scene: &Scene, rays: &[Ray], what: &str) {
     let expected = brute_answers(scene, rays);
     for (name, spec) in configs() {
         let method = spec.build(&scene.objects);
-        check_method(&*method, rays, &expected, &format!("{what}, {name}"));
+        check_method(
+            &*method,
+            &scene.objects,
+            rays,
+            &expected,
+            &format!("{what}, {name}"),
+        );
     }
 }
 
@@ -145,6 +152,7 @@ fn brute_answers(scene: &Scene, rays: &[Ray]) -> Vec<(Option<Hit>, bool)> {
 
 fn check_method(
     method: &dyn Accelerator,
+    objects: &[Primitive],
     rays: &[Ray],
     expected: &[(Option<Hit>, bool)],
     what: &str,
@@ -157,11 +165,19 @@ fn check_method(
             hit.map(|h| (h.object, h.t.to_bits())),
             "{what}: ray {i} {ray:?}: closest hit {got:?}, brute force {hit:?}"
         );
+        let occluder = method.occluder(ray, &mut c);
         assert_eq!(
-            method.occluded(ray, &mut c),
+            occluder.is_some(),
             *occluded,
             "{what}: ray {i} {ray:?}: occluded"
         );
+        // The blocker named is one: hit by the ray within its range.
+        if let Some(object) = occluder {
+            assert!(
+                objects[object as usize].intersect(ray).is_some(),
+                "{what}: ray {i} {ray:?}: the occluder {object} is not hit"
+            );
+        }
     }
 }
 
@@ -206,7 +222,7 @@ fn assert_methods_match_brute(scene: &Scene, grid: &SampleGrid, rays: &[Ray], wh
         for tile in [16, 5] {
             assert_primary_exact(scene, grid, &built, tile, &what);
         }
-        check_method(built.accel(), rays, &expected, &what);
+        check_method(built.accel(), &scene.objects, rays, &expected, &what);
     }
 }
 

@@ -45,6 +45,7 @@ fn settings(width: u32, height: u32, spp: u32, jitter: Option<u64>, tile: u32) -
         show: None,
         time_phases: false,
         region: None,
+        shadows: Default::default(),
     }
 }
 

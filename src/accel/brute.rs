@@ -36,11 +36,12 @@ impl Accelerator for BruteForce<'_> {
         best
     }
 
-    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
-        self.objects.iter().any(|object| {
+    fn occluder(&self, ray: &Ray, counters: &mut RayCounters) -> Option<u32> {
+        let found = self.objects.iter().position(|object| {
             counters.intersection_tests += 1;
             object.intersect(ray).is_some()
-        })
+        });
+        found.map(|i| i as u32)
     }
 
     fn structure(&self) -> serde_json::Value {

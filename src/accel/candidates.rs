@@ -99,7 +99,7 @@ pub(crate) fn closest<M: Mailbox>(
     }
 }
 
-/// Whether any of `ids` is hit in the ray's range, counting the tests.
+/// The first of `ids` hit in the ray's range, if any, counting the tests.
 #[inline]
 pub(crate) fn any<M: Mailbox>(
     objects: &[Primitive],
@@ -107,8 +107,8 @@ pub(crate) fn any<M: Mailbox>(
     ray: &Ray,
     mailbox: &mut M,
     counters: &mut RayCounters,
-) -> bool {
-    ids.iter().any(|&id| {
+) -> Option<u32> {
+    ids.iter().copied().find(|&id| {
         !mailbox.seen(id) && {
             counters.intersection_tests += 1;
             objects[id as usize].intersect(ray).is_some()
@@ -159,18 +159,22 @@ pub(crate) fn walk_closest<W: CellWalk>(
     }
 }
 
-/// Whether anything blocks the ray along a [`CellWalk`]; stops at the first blocker.
-pub(crate) fn walk_occluded<W: CellWalk>(walk: &W, ray: &Ray, counters: &mut RayCounters) -> bool {
+/// The first blocker found along a [`CellWalk`], if any; stops there.
+pub(crate) fn walk_occluded<W: CellWalk>(
+    walk: &W,
+    ray: &Ray,
+    counters: &mut RayCounters,
+) -> Option<u32> {
     fn with<W: CellWalk, M: Mailbox>(
         walk: &W,
         ray: &Ray,
         mailbox: &mut M,
         counters: &mut RayCounters,
-    ) -> bool {
-        let mut found = false;
+    ) -> Option<u32> {
+        let mut found = None;
         walk.walk(ray, counters, &mut |ids, c| {
             found = any(walk.objects(), ids, ray, mailbox, c);
-            if found {
+            if found.is_some() {
                 f64::NEG_INFINITY
             } else {
                 f64::INFINITY

@@ -56,12 +56,21 @@ impl Hit {
     }
 }
 
+/// The blocker [`Accelerator::occluder`] reports when it cannot name it.
+pub const UNNAMED: u32 = u32::MAX;
+
 /// A spatial index over a scene's objects.
 pub trait Accelerator: Send + Sync {
     /// The closest hit in `(ray.t_min, ray.t_max)`.
     fn intersect(&self, ray: &Ray, counters: &mut RayCounters) -> Option<Hit>;
-    /// Whether any object is hit in `(ray.t_min, ray.t_max)`; stops at the first.
-    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool;
+    /// An object hit in `(ray.t_min, ray.t_max)`, if any: the first found
+    /// (the search stops there), or [`UNNAMED`] from an accelerator that
+    /// finds blockers without saying which.
+    fn occluder(&self, ray: &Ray, counters: &mut RayCounters) -> Option<u32>;
+    /// Whether any object is hit in `(ray.t_min, ray.t_max)`.
+    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
+        self.occluder(ray, counters).is_some()
+    }
     /// The block of samples `(width, height)` whose primary rays
     /// [`Accelerator::intersect_block`] takes at once: `(1, 1)` for an
     /// accelerator that traces rays one by one.

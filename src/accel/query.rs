@@ -80,7 +80,7 @@ impl ObjectQuery for ClosestHit<'_> {
 pub(crate) struct AnyHit<'a> {
     objects: &'a [Primitive],
     ray: Ray,
-    found: bool,
+    found: Option<u32>,
 }
 
 impl<'a> AnyHit<'a> {
@@ -88,11 +88,12 @@ impl<'a> AnyHit<'a> {
         AnyHit {
             objects,
             ray: *ray,
-            found: false,
+            found: None,
         }
     }
 
-    pub(crate) fn found(&self) -> bool {
+    /// The object found hit, if any.
+    pub(crate) fn found(&self) -> Option<u32> {
         self.found
     }
 }
@@ -102,7 +103,7 @@ impl ObjectQuery for AnyHit<'_> {
     fn test(&mut self, object: u32, counters: &mut RayCounters) -> ControlFlow<(), f64> {
         counters.intersection_tests += 1;
         if self.objects[object as usize].intersect(&self.ray).is_some() {
-            self.found = true;
+            self.found = Some(object);
             ControlFlow::Break(())
         } else {
             ControlFlow::Continue(self.ray.t_max)

@@ -35,6 +35,7 @@ pub mod report;
 use crate::accel::AccelKind;
 use crate::limits::{LimitError, MemoryLimit};
 use crate::method::{Method, MethodName};
+use crate::render::shadows::ShadowKind;
 use crate::render::RenderError;
 use crate::render::{count_primary, render, RenderSettings};
 use crate::sampling::SampleGrid;
@@ -122,6 +123,8 @@ pub struct BenchConfig {
     pub max_depth: u32,
     /// Side of a screen tile in pixels.
     pub tile_pixels: u32,
+    /// How shadow rays are answered in whole renders.
+    pub shadows: ShadowKind,
     /// The memory a cell's render may hold.
     pub memory_limit: MemoryLimit,
     /// How the run was asked for, recorded with the results.
@@ -159,6 +162,7 @@ impl BenchConfig {
             parse: ParseOptions::default(),
             max_depth: 5,
             tile_pixels: 16,
+            shadows: ShadowKind::default(),
             memory_limit: crate::limits::default_memory_limit(),
             provenance: Provenance::default(),
         }
@@ -341,6 +345,7 @@ pub struct Meta {
     pub octree_max_objects: usize,
     pub octree_max_depth: u32,
     pub max_depth: u32,
+    pub shadows: ShadowKind,
 }
 
 /// A finished run.
@@ -657,6 +662,7 @@ impl Bench {
             octree_max_objects: octree.max_objects,
             octree_max_depth: octree.max_depth,
             max_depth: c.max_depth,
+            shadows: c.shadows,
         }
     }
 
@@ -672,6 +678,7 @@ impl Bench {
             show: None,
             time_phases: false,
             region: None,
+            shadows: self.config.shadows,
         }
     }
 

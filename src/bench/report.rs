@@ -364,8 +364,10 @@ pub fn markdown(results: &BenchResults) -> String {
     };
     let _ = writeln!(
         out,
-        "- octree rule: {rule}, depth at most {}; rays at most {} deep\n",
-        meta.octree_max_depth, meta.max_depth
+        "- octree rule: {rule}, depth at most {}; rays at most {} deep; shadow rays: {}\n",
+        meta.octree_max_depth,
+        meta.max_depth,
+        meta.shadows.name()
     );
     for (scene, objects) in results.scenes() {
         for spp in results.spps() {

@@ -55,6 +55,8 @@ pub struct RenderRecord {
     pub jitter_seed: Option<u64>,
     pub max_depth: u32,
     pub tile: u32,
+    /// How shadow rays were answered (the counters depend on it).
+    pub shadows: String,
     /// The method's name and, in full, its options.
     pub method: String,
     pub method_options: String,
@@ -73,6 +75,7 @@ impl RenderRecord {
             jitter_seed: settings.jitter_seed,
             max_depth: settings.max_depth,
             tile: settings.tile_pixels,
+            shadows: settings.shadows.name().to_string(),
             method: method.name().to_string(),
             method_options: format!("{method:?}"),
             octobeam: env!("CARGO_PKG_VERSION").to_string(),

@@ -9,6 +9,7 @@
 
 pub mod image;
 pub mod region;
+pub mod shadows;
 pub mod show;
 pub mod whitted;
 
@@ -22,6 +23,7 @@ use crate::visibility::{PrimaryVisibility, SampleTrace};
 use image::Image;
 use rayon::prelude::*;
 use region::{Region, RegionError};
+use shadows::{ShadowKind, Shadows};
 use std::time::Instant;
 use whitted::Whitted;
 
@@ -44,6 +46,8 @@ pub struct RenderSettings {
     pub time_phases: bool,
     /// Render only these pixels of the image (`None`: all of them).
     pub region: Option<Region>,
+    /// How shadow rays are answered.
+    pub shadows: ShadowKind,
 }
 
 impl RenderSettings {
@@ -59,6 +63,7 @@ impl RenderSettings {
             show: None,
             time_phases: false,
             region: None,
+            shadows: ShadowKind::default(),
         }
     }
 
@@ -326,14 +331,27 @@ pub fn render(
             let shaded: Vec<(Tile, Vec<Vec3>, TraceStats)> = tiles
                 .into_par_iter()
                 .map(|t| {
+                    // A tile cut by the region is shaded whole all the
+                    // same, so that the shadow cache sees the samples it
+                    // sees in the whole render; only the region's colours
+                    // and counters are kept.
                     let mut tile_stats = TraceStats::default();
+                    let mut outside_stats = TraceStats::default();
+                    let lights = scene.lights.len();
+                    let mut shadows = Shadows::new(settings.shadows, lights, settings.max_depth);
                     let colours = t
                         .tile
                         .cells()
                         .zip(t.hits)
-                        .filter(|(cell, _)| in_region(cell))
-                        .map(|((a, b), hit)| {
-                            shader.shade_primary(&grid.ray(a, b), hit, &mut tile_stats)
+                        .filter_map(|((a, b), hit)| {
+                            let inside = in_region(&(a, b));
+                            let stats = match inside {
+                                true => &mut tile_stats,
+                                false => &mut outside_stats,
+                            };
+                            let colour =
+                                shader.shade_primary(&grid.ray(a, b), hit, &mut shadows, stats);
+                            inside.then_some(colour)
                         })
                         .collect();
                     progress();

@@ -9,11 +9,13 @@
 //! render: a region render traces the **whole-render tiles** that meet the
 //! region, each with all of its samples (so even a method whose answer
 //! could depend on its neighbours in a packet or a beam sees exactly the
-//! rays it sees in the whole render), and shades the samples of the
-//! region's pixels, each as in the whole render. A tile's primary counters
-//! go to the region holding the tile's first (top-left) pixel, a sample's
-//! shading counters to the region holding its pixel: so the counters of
-//! parts that cover the image once sum to the whole render's.
+//! rays it sees in the whole render), and shades each of them whole too (so
+//! that the shadow cache, which lives for a tile, sees the samples it sees
+//! in the whole render), keeping the colours of the region's pixels. A
+//! tile's primary counters go to the region holding the tile's first
+//! (top-left) pixel, a sample's shading counters to the region holding its
+//! pixel: so the counters of parts that cover the image once sum to the
+//! whole render's.
 
 use crate::limits;
 use crate::sampling::Tile;

@@ -9,6 +9,7 @@
 //! incoming ray. Secondary rays start at the hit point with `t_min` set to
 //! the scene's [`Scene::ray_offset`], a length relative to the scene's size.
 
+use super::shadows::Shadows;
 use crate::accel::{Accelerator, Hit};
 use crate::math::{Ray, Vec3};
 use crate::scene::Scene;
@@ -31,25 +32,46 @@ impl<'a> Whitted<'a> {
         }
     }
 
-    /// Colour seen along a primary ray whose first hit is already known.
-    pub fn shade_primary(&self, ray: &Ray, hit: Option<Hit>, stats: &mut TraceStats) -> Vec3 {
+    /// Colour seen along a primary ray whose first hit is already known;
+    /// shadow rays through `shadows`.
+    pub fn shade_primary(
+        &self,
+        ray: &Ray,
+        hit: Option<Hit>,
+        shadows: &mut Shadows,
+        stats: &mut TraceStats,
+    ) -> Vec3 {
         match hit {
-            Some(hit) => self.shade_hit(ray, hit, 1, stats),
+            Some(hit) => self.shade_hit(ray, hit, 1, shadows, stats),
             None => self.scene.background,
         }
     }
 
     /// Traces a secondary ray of depth `depth` and returns its colour.
-    fn trace(&self, ray: &Ray, kind: RayKind, depth: u32, stats: &mut TraceStats) -> Vec3 {
+    fn trace(
+        &self,
+        ray: &Ray,
+        kind: RayKind,
+        depth: u32,
+        shadows: &mut Shadows,
+        stats: &mut TraceStats,
+    ) -> Vec3 {
         let counters = stats.counters(kind);
         counters.rays += 1;
         match self.accel.intersect(ray, counters) {
-            Some(hit) => self.shade_hit(ray, hit, depth, stats),
+            Some(hit) => self.shade_hit(ray, hit, depth, shadows, stats),
             None => self.scene.background,
         }
     }
 
-    fn shade_hit(&self, ray: &Ray, hit: Hit, depth: u32, stats: &mut TraceStats) -> Vec3 {
+    fn shade_hit(
+        &self,
+        ray: &Ray,
+        hit: Hit,
+        depth: u32,
+        shadows: &mut Shadows,
+        stats: &mut TraceStats,
+    ) -> Vec3 {
         let material = self.scene.material_of(hit.object);
         let point = ray.at(hit.t);
         let surface_normal = self.scene.objects[hit.object as usize].normal_at(point);
@@ -62,7 +84,7 @@ impl<'a> Whitted<'a> {
         let view = -ray.dir;
         let mut colour = Vec3::ZERO;
 
-        for light in &self.scene.lights {
+        for (index, light) in self.scene.lights.iter().enumerate() {
             let to_light = light.position - point;
             let distance = to_light.length();
             if distance == 0.0 {
@@ -74,9 +96,8 @@ impl<'a> Whitted<'a> {
                 continue; // light behind the surface: no shadow ray
             }
             let shadow = Ray::new(point, l, self.offset, distance);
-            stats.shadow.rays += 1;
-            if self.accel.occluded(&shadow, &mut stats.shadow) {
-                stats.shadow_blocked += 1;
+            let objects = &self.scene.objects;
+            if shadows.occluded(self.accel, objects, &shadow, index, depth, stats) {
                 continue;
             }
             colour += material.colour.mul_elem(light.colour) * (material.diffuse * cos_light);
@@ -95,8 +116,8 @@ impl<'a> Whitted<'a> {
         let reflect_dir = ray.dir - normal * (2.0 * ray.dir.dot(normal));
         if material.specular > 0.0 {
             let reflected = Ray::new(point, reflect_dir, self.offset, f64::INFINITY);
-            colour +=
-                self.trace(&reflected, RayKind::Reflected, depth + 1, stats) * material.specular;
+            colour += self.trace(&reflected, RayKind::Reflected, depth + 1, shadows, stats)
+                * material.specular;
         }
         if material.transmittance > 0.0 {
             let eta = if entering {
@@ -115,7 +136,8 @@ impl<'a> Whitted<'a> {
                 )
             };
             let transmitted = Ray::new(point, dir, self.offset, f64::INFINITY);
-            colour += self.trace(&transmitted, kind, depth + 1, stats) * material.transmittance;
+            colour +=
+                self.trace(&transmitted, kind, depth + 1, shadows, stats) * material.transmittance;
         }
         colour
     }

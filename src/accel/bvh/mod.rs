@@ -130,7 +130,7 @@ fn closest_hit(bvh: &impl Traversal, ray: &Ray, counters: &mut RayCounters) -> O
 }
 
 /// Whether anything blocks `ray` through `bvh`.
-fn any_hit(bvh: &impl Traversal, ray: &Ray, counters: &mut RayCounters) -> bool {
+fn any_hit(bvh: &impl Traversal, ray: &Ray, counters: &mut RayCounters) -> Option<u32> {
     let mut query = AnyHit::new(bvh.objects(), ray);
     bvh.traverse(ray, &mut query, counters);
     query.found()

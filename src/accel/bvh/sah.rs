@@ -468,7 +468,7 @@ impl Accelerator for SahBvh<'_> {
         closest_hit(self, ray, counters)
     }
 
-    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
+    fn occluder(&self, ray: &Ray, counters: &mut RayCounters) -> Option<u32> {
         any_hit(self, ray, counters)
     }
 

@@ -398,7 +398,7 @@ impl<const W: usize> Accelerator for WideBvh<'_, W> {
         closest_hit(self, ray, counters)
     }
 
-    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
+    fn occluder(&self, ray: &Ray, counters: &mut RayCounters) -> Option<u32> {
         any_hit(self, ray, counters)
     }
 

@@ -257,12 +257,12 @@ impl Accelerator for EmbreeExact<'_> {
         }
     }
 
-    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
+    fn occluder(&self, ray: &Ray, counters: &mut RayCounters) -> Option<u32> {
         let mut query = AnyHit::new(self.objects, ray);
         if self.trace(ray, &mut query, counters, true) {
             query.found()
         } else {
-            BruteForce::new(self.objects).occluded(ray, counters)
+            BruteForce::new(self.objects).occluder(ray, counters)
         }
     }
 

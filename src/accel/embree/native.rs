@@ -23,7 +23,7 @@
 use super::{
     check, context, device, user_geometry, CommittedScene, Lanes, Quality, UserData, NO_HIT,
 };
-use crate::accel::{Accelerator, Hit};
+use crate::accel::{Accelerator, Hit, UNNAMED};
 use crate::geometry::{bounds_of, Cone, Primitive};
 use crate::math::{Ray, Vec3};
 use crate::stats::RayCounters;
@@ -356,15 +356,17 @@ impl Accelerator for EmbreeNative<'_> {
             })
     }
 
-    fn occluded(&self, ray: &Ray, _counters: &mut RayCounters) -> bool {
+    /// Embree's occlusion query does not say which object blocks:
+    /// [`UNNAMED`].
+    fn occluder(&self, ray: &Ray, _counters: &mut RayCounters) -> Option<u32> {
         let Some(scene) = &self.scene else {
-            return false;
+            return None;
         };
         let mut embree = embree_ray(ray, self.surface_offset);
         let mut context = context(false);
         // SAFETY: a committed scene and a valid ray.
         unsafe { sys::rtcOccluded1(scene.0, &mut context, &mut embree) };
-        embree.tfar == f32::NEG_INFINITY
+        (embree.tfar == f32::NEG_INFINITY).then_some(UNNAMED)
     }
 
     fn block(&self) -> (u32, u32) {

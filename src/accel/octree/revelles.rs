@@ -231,7 +231,7 @@ impl Accelerator for Revelles<'_> {
         candidates::walk_closest(self, ray, counters)
     }
 
-    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
+    fn occluder(&self, ray: &Ray, counters: &mut RayCounters) -> Option<u32> {
         candidates::walk_occluded(self, ray, counters)
     }
 

@@ -340,11 +340,11 @@ impl<'s, F: NeighbourFinder> LeafToLeaf<'s, F> {
         ray: &Ray,
         mailbox: &mut M,
         counters: &mut RayCounters,
-    ) -> bool {
-        let mut found = false;
+    ) -> Option<u32> {
+        let mut found = None;
         let mut visit = |ids: &[u32], c: &mut RayCounters| {
             found = candidates::any(self.objects, ids, ray, mailbox, c);
-            if found {
+            if found.is_some() {
                 f64::NEG_INFINITY
             } else {
                 f64::INFINITY
@@ -405,10 +405,8 @@ impl<F: NeighbourFinder> Accelerator for LeafToLeaf<'_, F> {
         self.closest_from(leaf, end, ray, None, counters)
     }
 
-    fn occluded(&self, ray: &Ray, counters: &mut RayCounters) -> bool {
-        let Some((start, end)) = self.root_range(ray) else {
-            return false;
-        };
+    fn occluder(&self, ray: &Ray, counters: &mut RayCounters) -> Option<u32> {
+        let (start, end) = self.root_range(ray)?;
         let leaf = self.leaf_at(ray, start, counters);
         if self.mailbox {
             self.occluded_with(leaf, end, ray, &mut RecentObjects::new(), counters)

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Shadow rays and whole renders, side by side in one run: each render is
+# repeated 3 times, the configurations alternating, one thread, 1280x1024.
+#   baseline: every ray one by one through the SAH BVH, shadow rays one by
+#             one (--primary rays --accel bvh-sah --shadows rays)
+#   rays:     the default method (beams + bvh-wide), shadow rays one by one
+#   cache:    the default method with the default shadow stage, the cache
+# at depth 1 (primary and shadow rays only: the shading phase is the shadow
+# phase) and depth 5 (whole renders) at 1 spp, and depth 5 at 4 spp.
+# Writes docs/bench/shadows/results.jsonl (one line per render: its
+# --stats) and report.md (medians and ratios). About twenty minutes.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+cargo build --release
+out=docs/bench/shadows
+mkdir -p "$out"
+results=$out/results.jsonl.tmp
+: > "$results"
+declare -A configs=(
+    [baseline]="--primary rays --accel bvh-sah --shadows rays"
+    [rays]="--shadows rays"
+    [cache]="--shadows cache"
+)
+for scene in balls-4 teapot-6 gears-4 paper-random; do
+    for setting in "1 1" "5 1" "5 4"; do
+        read -r depth spp <<< "$setting"
+        for repeat in 1 2 3; do
+            for config in baseline rays cache; do
+                # shellcheck disable=SC2086
+                ./target/release/octobeam render "$scene" --width 1280 --height 1024 \
+                    --threads 1 --max-depth "$depth" --spp "$spp" ${configs[$config]} \
+                    --stats -o /dev/null \
+                    | python3 -c "import json, sys; r = json.load(sys.stdin); \
+r.pop('structure'); r['config'] = '$config'; r['max_depth'] = $depth; \
+print(json.dumps(r))" >> "$results"
+            done
+        done
+    done
+done
+mv "$results" "$out/results.jsonl"
+python3 - "$out" <<'PY'
+import json, statistics, subprocess, sys
+out = sys.argv[1]
+rows = [json.loads(l) for l in open(f"{out}/results.jsonl")]
+commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+lines = ["# Shadow rays and whole renders, side by side", "",
+         f"- source: {commit}; command: `docs/bench/shadows.sh`",
+         "- 1280x1024, one thread, medians of 3 renders, configurations alternating;",
+         "  baseline = `--primary rays --accel bvh-sah --shadows rays`, rays = default method with",
+         "  `--shadows rays`, cache = default method and default shadow stage (`--shadows cache`)", ""]
+def med(scene, depth, spp, config, key):
+    vals = [key(r) for r in rows if r["scene"] == scene and r["max_depth"] == depth
+            and r["spp"] == spp and r["config"] == config]
+    return statistics.median(vals)
+scenes = sorted({r["scene"] for r in rows}, key=lambda s: [r["scene"] for r in rows].index(s))
+shading = lambda r: r["seconds"]["shading"]
+total = lambda r: r["seconds"]["build"] + r["seconds"]["primary_visibility"] + r["seconds"]["shading"]
+lines += ["## Shadow phase (depth 1, 1 spp): seconds per million shadow rays", "",
+          "| scene | shadow rays | blocked | cache hits | baseline | rays | cache | baseline / cache |",
+          "|---|---:|---:|---:|---:|---:|---:|---:|"]
+for s in scenes:
+    r = next(r for r in rows if r["scene"] == s and r["max_depth"] == 1 and r["config"] == "cache")
+    per = {c: med(s, 1, 1, c, shading) / r["rays"]["shadow"] * 1e6 for c in ["baseline", "rays", "cache"]}
+    lines.append(f"| {s} | {r['rays']['shadow']:,} | {r['shadow_blocked']:,} | {r['shadow_cache_hits']:,} | "
+                 f"{per['baseline']:.3f} | {per['rays']:.3f} | {per['cache']:.3f} | {per['baseline'] / per['cache']:.2f} |")
+for spp in [1, 4]:
+    lines += ["", f"## Whole renders (depth 5, {spp} spp): build + primary visibility + shading, seconds", "",
+              "| scene | baseline | rays | cache | baseline / cache |", "|---|---:|---:|---:|---:|"]
+    for s in scenes:
+        t = {c: med(s, 5, spp, c, total) for c in ["baseline", "rays", "cache"]}
+        lines.append(f"| {s} | {t['baseline']:.2f} | {t['rays']:.2f} | {t['cache']:.2f} | {t['baseline'] / t['cache']:.2f} |")
+open(f"{out}/report.md", "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+PY

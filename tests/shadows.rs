@@ -1,0 +1,186 @@
+//! The shadow stages answer every shadow segment as brute force's
+//! occlusion query does, segment by segment and in sequence (so that the
+//! cache is exercised in every state it reaches): for every exact
+//! accelerator, on generated scenes, every SPD scene and both paper scenes,
+//! with lights outside the scene, inside it, at the centre of an object
+//! (inside a sphere), on the scene box's faces and at the scene's own
+//! lights, from hit points of primary rays (coherent, as a tile's are) and
+//! from random points, at grazing angles among them. And a render's image
+//! is the same to the bit with either stage, for every thread count, with
+//! the same blocked shadow rays.
+
+mod common;
+
+use octobeam::accel::{AccelKind, AccelSpec, Accelerator};
+use octobeam::geometry::Primitive;
+use octobeam::math::{Ray, Vec3};
+use octobeam::method::MethodName;
+use octobeam::random::SplitMix64;
+use octobeam::render::shadows::{ShadowKind, Shadows};
+use octobeam::render::RenderSettings;
+use octobeam::scene::generate::random_scene;
+use octobeam::scene::{Camera, Scene};
+use octobeam::stats::{RayCounters, TraceStats};
+
+/// Lights for the segments of `scene`.
+fn lights(scene: &Scene, rng: &mut SplitMix64) -> Vec<Vec3> {
+    let b = scene.bounds;
+    let (centre, size) = (b.centre(), b.diagonal());
+    let mut lights: Vec<Vec3> = scene.lights.iter().map(|l| l.position).collect();
+    lights.extend([
+        centre + Vec3::new(2.0, 1.5, 3.0) * size,
+        centre,
+        Vec3::new(b.min.x, centre.y, centre.z),
+        Vec3::new(centre.x, b.max.y, b.min.z),
+    ]);
+    for _ in 0..3 {
+        lights.push(centre + rng.in_cube(size * 0.5));
+    }
+    if let Some(Primitive::Sphere(s)) = scene
+        .objects
+        .iter()
+        .find(|o| matches!(o, Primitive::Sphere(_)))
+    {
+        lights.push(s.centre);
+    }
+    lights
+}
+
+/// Points shadow segments start from: hit points of a small image's
+/// primary rays, row by row, then random points of the scene's box.
+fn starts(scene: &Scene, rng: &mut SplitMix64) -> Vec<Vec3> {
+    let brute = AccelSpec::Brute.build(&scene.objects);
+    let camera = Camera::new(&scene.view, 24, 18).unwrap();
+    let mut counters = RayCounters::default();
+    let mut points = Vec::new();
+    for y in 0..18 {
+        for x in 0..24 {
+            let ray = camera.primary_ray(x as f64 + 0.5, y as f64 + 0.5);
+            if let Some(hit) = brute.intersect(&ray, &mut counters) {
+                points.push(ray.at(hit.t));
+            }
+        }
+    }
+    let b = scene.bounds;
+    for _ in 0..100 {
+        points.push(b.centre() + rng.in_cube(b.diagonal() * 0.5));
+    }
+    points
+}
+
+fn check_scene(scene: &Scene, what: &str) {
+    let mut rng = SplitMix64(11);
+    let lights = lights(scene, &mut rng);
+    let starts = starts(scene, &mut rng);
+    let offset = scene.ray_offset();
+    let segments: Vec<(usize, Ray)> = lights
+        .iter()
+        .enumerate()
+        .flat_map(|(l, &light)| {
+            starts.iter().filter_map(move |&p| {
+                let to = light - p;
+                let distance = to.length();
+                (distance > 0.0).then(|| (l, Ray::new(p, to / distance, offset, distance)))
+            })
+        })
+        .collect();
+    let brute = AccelSpec::Brute.build(&scene.objects);
+    let mut counters = RayCounters::default();
+    let expected: Vec<bool> = segments
+        .iter()
+        .map(|(_, s)| brute.occluded(s, &mut counters))
+        .collect();
+    assert!(
+        expected.iter().any(|&b| b) && expected.iter().any(|&b| !b),
+        "{what}: both answers occur"
+    );
+    for &kind in AccelKind::all().iter().filter(|k| k.is_exact()) {
+        let accel: Box<dyn Accelerator + '_> = AccelSpec::of(kind).build(&scene.objects);
+        for stage in [ShadowKind::Rays, ShadowKind::Cache] {
+            let mut shadows = Shadows::new(stage, lights.len(), 2);
+            let mut stats = TraceStats::default();
+            for (i, ((light, segment), &blocked)) in segments.iter().zip(&expected).enumerate() {
+                let depth = 1 + (i % 2) as u32;
+                let got =
+                    shadows.occluded(&*accel, &scene.objects, segment, *light, depth, &mut stats);
+                assert_eq!(
+                    got,
+                    blocked,
+                    "{what}, {}, {}: segment {i} {segment:?} toward light {light}",
+                    kind.name(),
+                    stage.name()
+                );
+            }
+            let blocked = expected.iter().filter(|&&b| b).count() as u64;
+            assert_eq!(stats.shadow_blocked, blocked);
+            assert_eq!(stats.shadow.rays, segments.len() as u64);
+            if stage == ShadowKind::Cache {
+                assert!(
+                    stats.shadow_cache_hits > 0,
+                    "{what}, {}: the cache answers some",
+                    kind.name()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn generated_scenes() {
+    for seed in [1, 2, 3] {
+        check_scene(&random_scene(seed, 60), &format!("random scene {seed}"));
+    }
+}
+
+#[test]
+fn spd_and_paper_scenes() {
+    for name in common::SPD_SCENES {
+        check_scene(&common::load_spd(name), name);
+    }
+    for name in ["paper-random", "paper-cluster"] {
+        let scene = Scene::open(std::path::Path::new(name), &Default::default()).unwrap();
+        check_scene(&scene, name);
+    }
+}
+
+#[test]
+fn images_are_the_same_with_either_stage() {
+    for (scene, what) in [
+        (common::load_spd("balls-4"), "balls-4"),
+        (common::load_spd("teapot-6"), "teapot-6"),
+        (Scene::default_scene(), "default scene"),
+    ] {
+        let settings = |shadows| RenderSettings {
+            width: 37,
+            height: 29,
+            spp: 4,
+            jitter_seed: Some(3),
+            shadows,
+            ..RenderSettings::for_scene(&scene)
+        };
+        let bits = |out: &octobeam::render::RenderOutput| -> Vec<[u64; 3]> {
+            out.image
+                .pixels
+                .iter()
+                .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+                .collect()
+        };
+        let rays =
+            common::render_in_pool(&scene, &settings(ShadowKind::Rays), 1, MethodName::DEFAULT);
+        for threads in [1, 2, 3] {
+            let cache = common::render_in_pool(
+                &scene,
+                &settings(ShadowKind::Cache),
+                threads,
+                MethodName::DEFAULT,
+            );
+            assert!(
+                bits(&cache) == bits(&rays),
+                "{what}: the image differs with the cache, {threads} threads"
+            );
+            assert_eq!(cache.stats.shadow_blocked, rays.stats.shadow_blocked);
+            assert_eq!(cache.stats.shadow.rays, rays.stats.shadow.rays);
+            assert!(cache.stats.shadow_cache_hits > 0 || rays.stats.shadow_blocked == 0);
+        }
+    }
+}
