@@ -520,8 +520,9 @@ struct RenderArgs {
     /// Print counters and phase times as JSON on stdout.
     #[arg(long)]
     stats: bool,
-    /// Instead of shading, picture the beams that carried each sample or a
-    /// heat map of each sample's intersection tests plus traversal steps.
+    /// Instead of the image, picture the beams that carried each sample, a
+    /// heat map of each sample's intersection tests plus traversal steps
+    /// (primary visibility), or one of its shadow rays' (shadow-cost).
     #[arg(long, value_enum)]
     show: Option<octobeam::render::show::Show>,
     #[command(flatten)]
@@ -933,6 +934,7 @@ fn run_render(args: RenderArgs) -> CliResult {
                     "build": build_seconds,
                     "primary_visibility": output.primary_seconds,
                     "shading": output.shading_seconds,
+                    "shadow_rays_summed_over_threads": output.stats.shadow_nanos as f64 * 1e-9,
                     "write": write_seconds,
                     "total": total.elapsed().as_secs_f64(),
                 },
@@ -999,6 +1001,7 @@ fn counters_json(s: &TraceStats) -> serde_json::Value {
         "primary_hits": s.primary_hits,
         "shadow_blocked": s.shadow_blocked,
         "shadow_cache_hits": s.shadow_cache_hits,
+        "tests_per_shadow_ray": s.shadow.intersection_tests as f64 / s.shadow.rays.max(1) as f64,
         "intersection_tests": s.intersection_tests(),
         "counters": s,
         "beam_phase_shares": s.beam.phase_shares().iter().map(|&(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),

@@ -138,6 +138,9 @@ pub struct TraceStats {
     /// Shadow rays the shadow cache answered blocked by its cached object
     /// (`--shadows cache`; counted in `shadow_blocked` too).
     pub shadow_cache_hits: u64,
+    /// Time spent answering shadow rays, in nanoseconds summed over threads
+    /// (when phases are timed, `--stats`).
+    pub shadow_nanos: u64,
     /// The beam tracer's own counters (zero for ray-by-ray primary visibility).
     pub beam: BeamCounters,
     /// Whether the stages time their phases into these counters (the beam
@@ -182,6 +185,7 @@ impl AddAssign for TraceStats {
         self.primary_hits += o.primary_hits;
         self.shadow_blocked += o.shadow_blocked;
         self.shadow_cache_hits += o.shadow_cache_hits;
+        self.shadow_nanos += o.shadow_nanos;
         self.beam += o.beam;
         self.time_phases |= o.time_phases;
     }

@@ -184,3 +184,38 @@ fn images_are_the_same_with_either_stage() {
         }
     }
 }
+
+/// `--show shadow-cost` pictures the shadow rays' work: the cache's picture
+/// differs from the one of rays one by one (it saves work), and both count
+/// every shadow ray.
+#[test]
+fn shadow_cost_pictures_the_shadow_work() {
+    use octobeam::render::show::Show;
+    let scene = common::load_spd("gears-4");
+    let picture = |shadows| {
+        let settings = RenderSettings {
+            width: 64,
+            height: 48,
+            show: Some(Show::ShadowCost),
+            shadows,
+            ..RenderSettings::for_scene(&scene)
+        };
+        common::render_in_pool(&scene, &settings, 2, MethodName::DEFAULT)
+    };
+    let (rays, cache) = (picture(ShadowKind::Rays), picture(ShadowKind::Cache));
+    assert!(rays.stats.shadow.rays > 0);
+    assert_eq!(rays.stats.shadow.rays, cache.stats.shadow.rays);
+    let work = |out: &octobeam::render::RenderOutput| {
+        out.stats.shadow.intersection_tests + out.stats.shadow.traversal_steps
+    };
+    assert!(work(&cache) < work(&rays), "{} vs {}", work(&cache), work(&rays));
+    // Above the legend: the heat of the pictures.
+    let heat = |out: &octobeam::render::RenderOutput| -> f64 {
+        out.image.pixels[..64 * 30]
+            .iter()
+            .map(|p| p.x + p.y + p.z)
+            .sum()
+    };
+    assert!(heat(&rays) > 0.0);
+    assert_ne!(heat(&rays), heat(&cache));
+}

@@ -292,7 +292,7 @@ pub fn render(
         progress,
     );
     let mut stats = TraceStats::default();
-    let tiles: Vec<TileHits> = traced
+    let mut tiles: Vec<TileHits> = traced
         .into_iter()
         .map(|(tile, tile_stats)| {
             if region.owns(&tile.tile, k) {
@@ -304,6 +304,9 @@ pub fn render(
     let primary_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
+    if settings.show == Some(show::Show::ShadowCost) {
+        stats += charge_shadow_work(scene, accel, settings, &grid, &mut tiles);
+    }
     let in_region = |&(a, b): &(u32, u32)| region.contains(a / k, b / k);
     let image = match settings.show {
         Some(show) => {
@@ -335,8 +338,8 @@ pub fn render(
                     // same, so that the shadow cache sees the samples it
                     // sees in the whole render; only the region's colours
                     // and counters are kept.
-                    let mut tile_stats = TraceStats::default();
-                    let mut outside_stats = TraceStats::default();
+                    let mut tile_stats = TraceStats::new(settings.time_phases);
+                    let mut outside_stats = TraceStats::new(settings.time_phases);
                     let lights = scene.lights.len();
                     let mut shadows = Shadows::new(settings.shadows, lights, settings.max_depth);
                     let colours = t
@@ -375,6 +378,38 @@ pub fn render(
         primary_seconds,
         shading_seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// For `--show shadow-cost`: shades every sample of `tiles`, charging the
+/// intersection tests and traversal steps of its shadow rays (at every
+/// depth) to its trace's cost; returns the counters of the shading.
+fn charge_shadow_work(
+    scene: &Scene,
+    accel: &dyn Accelerator,
+    settings: &RenderSettings,
+    grid: &SampleGrid,
+    tiles: &mut [TileHits],
+) -> TraceStats {
+    let shader = Whitted::new(scene, accel, settings.max_depth);
+    tiles
+        .par_iter_mut()
+        .map(|t| {
+            let mut stats = TraceStats::new(settings.time_phases);
+            let lights = scene.lights.len();
+            let mut shadows = Shadows::new(settings.shadows, lights, settings.max_depth);
+            for ((slot, (a, b)), hit) in t.tile.cells().enumerate().zip(&t.hits) {
+                let before = stats.shadow;
+                shader.shade_primary(&grid.ray(a, b), *hit, &mut shadows, &mut stats);
+                let work = (stats.shadow.intersection_tests - before.intersection_tests)
+                    + (stats.shadow.traversal_steps - before.traversal_steps);
+                t.traces[slot].cost = work.min(u32::MAX as u64) as u32;
+            }
+            stats
+        })
+        .reduce(TraceStats::default, |mut total, s| {
+            total += s;
+            total
+        })
 }
 
 /// The box filter: each pixel of `region` is the mean of its `k * k`

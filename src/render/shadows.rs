@@ -24,6 +24,7 @@ use crate::accel::{Accelerator, UNNAMED};
 use crate::geometry::Primitive;
 use crate::math::Ray;
 use crate::stats::TraceStats;
+use std::time::Instant;
 
 /// How shadow rays are answered (`--shadows`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -81,31 +82,36 @@ impl Shadows {
         depth: u32,
         stats: &mut TraceStats,
     ) -> bool {
+        let start = stats.time_phases.then(Instant::now);
         stats.shadow.rays += 1;
         let blocked = match self.kind {
             ShadowKind::Rays => accel.occluded(segment, &mut stats.shadow),
             ShadowKind::Cache => {
                 let entry = &mut self.last[(depth as usize - 1) * self.lights + light];
-                if *entry != EMPTY {
+                let cached = *entry != EMPTY && {
                     stats.shadow.intersection_tests += 1;
-                    if objects[*entry as usize].intersect(segment).is_some() {
-                        stats.shadow_cache_hits += 1;
-                        stats.shadow_blocked += 1;
-                        return true;
-                    }
-                }
-                match accel.occluder(segment, &mut stats.shadow) {
-                    Some(object) => {
-                        if object != UNNAMED {
-                            *entry = object;
+                    objects[*entry as usize].intersect(segment).is_some()
+                };
+                if cached {
+                    stats.shadow_cache_hits += 1;
+                    true
+                } else {
+                    match accel.occluder(segment, &mut stats.shadow) {
+                        Some(object) => {
+                            if object != UNNAMED {
+                                *entry = object;
+                            }
+                            true
                         }
-                        true
+                        None => false,
                     }
-                    None => false,
                 }
             }
         };
         stats.shadow_blocked += blocked as u64;
+        if let Some(start) = start {
+            stats.shadow_nanos += start.elapsed().as_nanos() as u64;
+        }
         blocked
     }
 }

@@ -1,9 +1,11 @@
 //! Pictures of what primary visibility did, instead of a shaded image:
 //! `--show beams` colours every sample by the last beam that carried it (so
 //! the beams are seen splitting at octree cells; ray-by-ray methods are one
-//! grey), and `--show cost` paints a heat map of each sample's intersection
+//! grey), `--show cost` paints a heat map of each sample's intersection
 //! tests plus traversal steps on a logarithmic scale, with a colour bar and
-//! its range (0 to the largest cost, in digits) along the bottom.
+//! its range (0 to the largest cost, in digits) along the bottom, and
+//! `--show shadow-cost` the same of the work of each sample's shadow rays
+//! (at every depth of its ray tree, through the shadow stage in use).
 //!
 //! Invariant: the picture depends only on the traces, so it is as
 //! deterministic as the traversal.
@@ -20,6 +22,9 @@ pub enum Show {
     Beams,
     /// A heat map of intersection tests plus traversal steps per sample.
     Cost,
+    /// A heat map of the intersection tests plus traversal steps of each
+    /// sample's shadow rays.
+    ShadowCost,
 }
 
 /// The mapping from traces to colours for one image.
@@ -52,7 +57,7 @@ impl Picture {
                     base * 0.35
                 }
             }
-            Show::Cost => heat(self.scale(trace.cost)),
+            Show::Cost | Show::ShadowCost => heat(self.scale(trace.cost)),
         }
     }
 
@@ -67,7 +72,7 @@ impl Picture {
 
     /// Draws the colour bar and its range along the bottom (cost only).
     pub fn draw_legend(&self, image: &mut Image) {
-        if self.show != Show::Cost || image.width < 16 || image.height < 16 {
+        if self.show == Show::Beams || image.width < 16 || image.height < 16 {
             return;
         }
         let scale = (image.height / 128).max(1);
