@@ -208,7 +208,12 @@ fn shadow_cost_pictures_the_shadow_work() {
     let work = |out: &octobeam::render::RenderOutput| {
         out.stats.shadow.intersection_tests + out.stats.shadow.traversal_steps
     };
-    assert!(work(&cache) < work(&rays), "{} vs {}", work(&cache), work(&rays));
+    assert!(
+        work(&cache) < work(&rays),
+        "{} vs {}",
+        work(&cache),
+        work(&rays)
+    );
     // Above the legend: the heat of the pictures.
     let heat = |out: &octobeam::render::RenderOutput| -> f64 {
         out.image.pixels[..64 * 30]
