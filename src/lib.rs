@@ -18,7 +18,8 @@
 //! - [`beam`]: the beam tracer: primary rays in beams through the octree.
 //! - [`method`]: methods as compositions of a primary stage and an
 //!   accelerator, by name; the default method.
-//! - [`render`]: Whitted shading, tiles, image output.
+//! - [`render`]: Whitted shading and its shadow stage, tiles and regions,
+//!   image output.
 //! - [`hits`]: the first-hit dump for cross-checking renderers.
 //! - [`part`]: region files, the parts of an image rendered apart, and
 //!   their exact merge.
