@@ -35,9 +35,7 @@ pub fn region_hits(
     for (t, _) in trace_tiles(grid, primary, tiles, false, false, &|| {}) {
         for ((a, b), hit) in t.tile.cells().zip(t.hits) {
             if region.contains(a, b) {
-                let at =
-                    (b - region.y0) as usize * region.width() as usize + (a - region.x0) as usize;
-                all[at] = hit;
+                all[region.index(a, b)] = hit;
             }
         }
     }

@@ -13,7 +13,7 @@ use octobeam::method::{Method, MethodName, PrimaryKind};
 use octobeam::output;
 use octobeam::part::merge::{self, Merged};
 use octobeam::part::{self as region_file, PartHeader, PartReader, PartSeconds, RenderRecord};
-use octobeam::render::image::{BitDepth, Image};
+use octobeam::render::image::{BitDepth, Format, Image};
 use octobeam::render::region::{self, Region};
 use octobeam::render::shadows::ShadowKind;
 use octobeam::render::{self, RenderSettings};
@@ -151,10 +151,7 @@ fn parse_bit_depth(s: &str) -> Result<BitDepth, String> {
 impl ImageArgs {
     /// Refuses a bit depth for a format that has none, before any work.
     fn check(&self, output: &Path) -> CliResult {
-        let float = region_file::is_region_path(output)
-            || output
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("pfm"));
+        let float = region_file::is_region_path(output) || Format::of(output) == Format::Pfm;
         if float && self.bit_depth.is_some() {
             return Err(format!(
                 "{}: --bit-depth is for PNG and PPM output; PFM and region files keep floats",
@@ -1320,7 +1317,8 @@ fn refuse_to_overwrite(output: &Path, scene: Option<&Path>) -> CliResult {
 fn same_file(a: &Path, b: &Path) -> bool {
     use std::os::unix::fs::MetadataExt;
     let identity = |path: &Path| std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()));
-    identity(a).is_some() && identity(a) == identity(b)
+    let a = identity(a);
+    a.is_some() && a == identity(b)
 }
 
 fn print_json(value: &serde_json::Value) -> CliResult {

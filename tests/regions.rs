@@ -104,7 +104,7 @@ fn check_cover(
         // The region's pixels are the whole render's.
         for y in r.y0..r.y1 {
             for x in r.x0..r.x1 {
-                let got = out.image.pixels[((y - r.y0) * r.width() + x - r.x0) as usize];
+                let got = out.image.pixels[r.index(x, y)];
                 let expected = whole.image.pixels[(y * base.width + x) as usize];
                 assert!(
                     got.x.to_bits() == expected.x.to_bits()
@@ -249,7 +249,7 @@ fn region_hits_are_the_whole_dumps_pixels() {
         let hits = region_hits(&grid, &built, &r);
         for y in r.y0..r.y1 {
             for x in r.x0..r.x1 {
-                let got = hits[((y - r.y0) * r.width() + x - r.x0) as usize];
+                let got = hits[r.index(x, y)];
                 assert_eq!(
                     common::bits(got),
                     common::bits(whole[(y * 50 + x) as usize]),

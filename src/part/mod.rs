@@ -173,12 +173,7 @@ impl PartHeader {
         if r.x0 >= r.x1 || r.y0 >= r.y1 {
             return Err(format!("the region {r} is empty"));
         }
-        if r.x1 > w || r.y1 > h {
-            return Err(format!(
-                "the region {r} reaches past the image of {w}x{h} pixels"
-            ));
-        }
-        Ok(())
+        r.check_within(w, h).map_err(|e| e.to_string())
     }
 }
 

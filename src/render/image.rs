@@ -46,7 +46,7 @@ pub enum BitDepth {
 
 /// The file formats, by a name's extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Format {
+pub enum Format {
     Png,
     Ppm,
     Pfm,
@@ -54,7 +54,7 @@ enum Format {
 
 impl Format {
     /// PPM for `.ppm`, PFM for `.pfm`, PNG otherwise (case ignored).
-    fn of(path: &Path) -> Format {
+    pub fn of(path: &Path) -> Format {
         let ext = path.extension().map(|e| e.to_ascii_lowercase());
         match ext.as_ref().and_then(|e| e.to_str()) {
             Some("ppm") => Format::Ppm,
@@ -75,20 +75,21 @@ impl Image {
 
     /// 8-bit RGB bytes, row by row.
     pub fn to_rgb8(&self) -> Vec<u8> {
-        let quantise = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
-        self.pixels
-            .iter()
-            .flat_map(|p| [quantise(p.x), quantise(p.y), quantise(p.z)])
-            .collect()
+        self.quantised(255.0).map(|v| v as u8).collect()
     }
 
     /// 16-bit RGB values, row by row.
     pub fn to_rgb16(&self) -> Vec<u16> {
-        let quantise = |v: f64| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
+        self.quantised(65535.0).map(|v| v as u16).collect()
+    }
+
+    /// Every channel, row by row, clamped to `[0, 1]`, scaled to `0..=max`
+    /// and rounded to nearest.
+    fn quantised(&self, max: f64) -> impl Iterator<Item = f64> + '_ {
         self.pixels
             .iter()
-            .flat_map(|p| [quantise(p.x), quantise(p.y), quantise(p.z)])
-            .collect()
+            .flat_map(|p| [p.x, p.y, p.z])
+            .map(move |v| (v.clamp(0.0, 1.0) * max).round())
     }
 
     /// The channels as big-endian bytes of `depth` bits, row by row (the

@@ -304,8 +304,9 @@ pub fn render(
     let primary_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
+    let shader = Whitted::new(scene, accel, settings.max_depth);
     if settings.show == Some(show::Show::ShadowCost) {
-        stats += charge_shadow_work(scene, accel, settings, &grid, &mut tiles);
+        stats += charge_shadow_work(&shader, settings, &grid, &mut tiles);
     }
     let in_region = |&(a, b): &(u32, u32)| region.contains(a / k, b / k);
     let image = match settings.show {
@@ -330,33 +331,11 @@ pub fn render(
             image
         }
         None => {
-            let shader = Whitted::new(scene, accel, settings.max_depth);
             let shaded: Vec<(Tile, Vec<Vec3>, TraceStats)> = tiles
                 .into_par_iter()
                 .map(|t| {
-                    // A tile cut by the region is shaded whole all the
-                    // same, so that the shadow cache sees the samples it
-                    // sees in the whole render; only the region's colours
-                    // and counters are kept.
-                    let mut tile_stats = TraceStats::new(settings.time_phases);
-                    let mut outside_stats = TraceStats::new(settings.time_phases);
-                    let lights = scene.lights.len();
-                    let mut shadows = Shadows::new(settings.shadows, lights, settings.max_depth);
-                    let colours = t
-                        .tile
-                        .cells()
-                        .zip(t.hits)
-                        .filter_map(|((a, b), hit)| {
-                            let inside = in_region(&(a, b));
-                            let stats = match inside {
-                                true => &mut tile_stats,
-                                false => &mut outside_stats,
-                            };
-                            let colour =
-                                shader.shade_primary(&grid.ray(a, b), hit, &mut shadows, stats);
-                            inside.then_some(colour)
-                        })
-                        .collect();
+                    let (colours, tile_stats) =
+                        shade_tile(&shader, settings, &grid, &t.tile, &t.hits, in_region, None);
                     progress();
                     (t.tile, colours, tile_stats)
                 })
@@ -380,31 +359,57 @@ pub fn render(
     })
 }
 
-/// For `--show shadow-cost`: shades every sample of `tiles`, charging the
-/// intersection tests and traversal steps of its shadow rays (at every
-/// depth) to its trace's cost; returns the counters of the shading.
+/// Shades every sample of `tile` (whose first hits are `hits`) in sample
+/// order, with one shadow stage state for the tile: a tile cut by a region
+/// is shaded whole all the same, so that the shadow cache sees the samples
+/// it sees in the whole render. Returns the colours of the samples `keep`
+/// accepts, in order, and their shading counters; with `costs`, writes
+/// each sample's shadow work (intersection tests plus traversal steps of
+/// its shadow rays, at every depth) into its trace.
+fn shade_tile(
+    shader: &Whitted,
+    settings: &RenderSettings,
+    grid: &SampleGrid,
+    tile: &Tile,
+    hits: &[Option<Hit>],
+    keep: impl Fn(&(u32, u32)) -> bool,
+    mut costs: Option<&mut [SampleTrace]>,
+) -> (Vec<Vec3>, TraceStats) {
+    let mut kept = TraceStats::new(settings.time_phases);
+    let mut dropped = TraceStats::new(settings.time_phases);
+    let lights = shader.scene.lights.len();
+    let mut shadows = Shadows::new(settings.shadows, lights, settings.max_depth);
+    let mut colours = Vec::new();
+    for (slot, (cell, &hit)) in tile.cells().zip(hits).enumerate() {
+        let inside = keep(&cell);
+        let stats = if inside { &mut kept } else { &mut dropped };
+        let before = stats.shadow;
+        let colour = shader.shade_primary(&grid.ray(cell.0, cell.1), hit, &mut shadows, stats);
+        if let Some(costs) = costs.as_deref_mut() {
+            let work = (stats.shadow.intersection_tests - before.intersection_tests)
+                + (stats.shadow.traversal_steps - before.traversal_steps);
+            costs[slot].cost = work.min(u32::MAX as u64) as u32;
+        }
+        if inside {
+            colours.push(colour);
+        }
+    }
+    (colours, kept)
+}
+
+/// For `--show shadow-cost`: shades every sample of `tiles`, charging its
+/// shadow work to its trace's cost; returns the counters of the shading.
 fn charge_shadow_work(
-    scene: &Scene,
-    accel: &dyn Accelerator,
+    shader: &Whitted,
     settings: &RenderSettings,
     grid: &SampleGrid,
     tiles: &mut [TileHits],
 ) -> TraceStats {
-    let shader = Whitted::new(scene, accel, settings.max_depth);
     tiles
         .par_iter_mut()
         .map(|t| {
-            let mut stats = TraceStats::new(settings.time_phases);
-            let lights = scene.lights.len();
-            let mut shadows = Shadows::new(settings.shadows, lights, settings.max_depth);
-            for ((slot, (a, b)), hit) in t.tile.cells().enumerate().zip(&t.hits) {
-                let before = stats.shadow;
-                shader.shade_primary(&grid.ray(a, b), *hit, &mut shadows, &mut stats);
-                let work = (stats.shadow.intersection_tests - before.intersection_tests)
-                    + (stats.shadow.traversal_steps - before.traversal_steps);
-                t.traces[slot].cost = work.min(u32::MAX as u64) as u32;
-            }
-            stats
+            let costs = Some(t.traces.as_mut_slice());
+            shade_tile(shader, settings, grid, &t.tile, &t.hits, |_| true, costs).1
         })
         .reduce(TraceStats::default, |mut total, s| {
             total += s;
@@ -424,8 +429,7 @@ fn box_filter(region: &Region, k: u32, tiles: Vec<(Tile, Vec<Vec3>)>) -> Image {
             .map(|(a, b)| (a / k, b / k))
             .filter(|&(x, y)| region.contains(x, y));
         for ((x, y), colour) in cells.zip(colours) {
-            let at = (y - region.y0) as usize * region.width() as usize + (x - region.x0) as usize;
-            image.pixels[at] += colour * weight;
+            image.pixels[region.index(x, y)] += colour * weight;
         }
     }
     image

@@ -83,6 +83,12 @@ impl Region {
         (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y)
     }
 
+    /// The place of pixel `(x, y)`, which the region contains, among its
+    /// pixels listed row by row from its top row.
+    pub fn index(&self, x: u32, y: u32) -> usize {
+        (y - self.y0) as usize * self.width() as usize + (x - self.x0) as usize
+    }
+
     /// Whether the region is the whole `width` x `height` image.
     pub fn is_whole(&self, width: u32, height: u32) -> bool {
         *self == Region::whole(width, height)
