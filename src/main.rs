@@ -124,9 +124,11 @@ impl RegionArgs {
 /// How shadow rays are answered.
 #[derive(Args)]
 struct ShadowArgs {
-    /// Shadow rays one by one through the accelerator (rays), or with the
-    /// last occluder per light and ray depth tested first (cache; Haines &
-    /// Greenberg 1986); the same answers either way [default: cache].
+    /// Shadow rays one by one through the accelerator (rays); with the last
+    /// occluder per light and ray depth tested first (cache; Haines &
+    /// Greenberg 1986); or the cache, then each light's light buffer, a
+    /// cube of direction cells listing the objects seen in them (light-buffer;
+    /// Haines & Greenberg 1986). The same answers every way [default: cache].
     #[arg(long, value_enum, default_value_t = ShadowKind::default())]
     shadows: ShadowKind,
 }
@@ -926,12 +928,14 @@ fn run_render(args: RenderArgs) -> CliResult {
             &mut report,
             json!({
                 "structure": structure,
+                "light_buffers": output.light_buffers,
                 "seconds": {
                     "parse": parse_seconds,
                     "build": build_seconds,
                     "primary_visibility": output.primary_seconds,
                     "shading": output.shading_seconds,
                     "shadow_rays_summed_over_threads": output.stats.shadow_nanos as f64 * 1e-9,
+                    "light_buffers": output.light_buffer_seconds,
                     "write": write_seconds,
                     "total": total.elapsed().as_secs_f64(),
                 },

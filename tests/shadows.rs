@@ -11,6 +11,7 @@
 
 mod common;
 
+use octobeam::accel::light_buffer::LightBuffer;
 use octobeam::accel::{AccelKind, AccelSpec, Accelerator};
 use octobeam::geometry::Primitive;
 use octobeam::math::{Ray, Vec3};
@@ -94,10 +95,14 @@ fn check_scene(scene: &Scene, what: &str) {
         expected.iter().any(|&b| b) && expected.iter().any(|&b| !b),
         "{what}: both answers occur"
     );
+    let buffers: Vec<LightBuffer> = lights
+        .iter()
+        .map(|&light| LightBuffer::new(&scene.objects, light))
+        .collect();
     for &kind in AccelKind::all().iter().filter(|k| k.is_exact()) {
         let accel: Box<dyn Accelerator + '_> = AccelSpec::of(kind).build(&scene.objects);
-        for stage in [ShadowKind::Rays, ShadowKind::Cache] {
-            let mut shadows = Shadows::new(stage, lights.len(), 2);
+        for stage in ShadowKind::all() {
+            let mut shadows = Shadows::new(stage, &buffers, lights.len(), 2);
             let mut stats = TraceStats::default();
             for (i, ((light, segment), &blocked)) in segments.iter().zip(&expected).enumerate() {
                 let depth = 1 + (i % 2) as u32;
@@ -144,7 +149,7 @@ fn spd_and_paper_scenes() {
 }
 
 #[test]
-fn images_are_the_same_with_either_stage() {
+fn images_are_the_same_with_every_stage() {
     for (scene, what) in [
         (common::load_spd("balls-4"), "balls-4"),
         (common::load_spd("teapot-6"), "teapot-6"),
@@ -167,20 +172,19 @@ fn images_are_the_same_with_either_stage() {
         };
         let rays =
             common::render_in_pool(&scene, &settings(ShadowKind::Rays), 1, MethodName::DEFAULT);
-        for threads in [1, 2, 3] {
-            let cache = common::render_in_pool(
-                &scene,
-                &settings(ShadowKind::Cache),
-                threads,
-                MethodName::DEFAULT,
-            );
-            assert!(
-                bits(&cache) == bits(&rays),
-                "{what}: the image differs with the cache, {threads} threads"
-            );
-            assert_eq!(cache.stats.shadow_blocked, rays.stats.shadow_blocked);
-            assert_eq!(cache.stats.shadow.rays, rays.stats.shadow.rays);
-            assert!(cache.stats.shadow_cache_hits > 0 || rays.stats.shadow_blocked == 0);
+        for stage in [ShadowKind::Cache, ShadowKind::LightBuffer] {
+            for threads in [1, 2, 3] {
+                let out =
+                    common::render_in_pool(&scene, &settings(stage), threads, MethodName::DEFAULT);
+                assert!(
+                    bits(&out) == bits(&rays),
+                    "{what}: the image differs with {}, {threads} threads",
+                    stage.name()
+                );
+                assert_eq!(out.stats.shadow_blocked, rays.stats.shadow_blocked);
+                assert_eq!(out.stats.shadow.rays, rays.stats.shadow.rays);
+                assert!(out.stats.shadow_cache_hits > 0 || rays.stats.shadow_blocked == 0);
+            }
         }
     }
 }

@@ -16,6 +16,7 @@ mod candidates;
 #[cfg(feature = "embree")]
 pub mod embree;
 pub mod grid;
+pub mod light_buffer;
 pub mod octree;
 pub(crate) mod query;
 

@@ -13,6 +13,7 @@ pub mod shadows;
 pub mod show;
 pub mod whitted;
 
+use crate::accel::light_buffer::LightBuffer;
 use crate::accel::{Accelerator, Hit};
 use crate::limits::{self, LimitError, MemoryLimit};
 use crate::math::Vec3;
@@ -157,7 +158,12 @@ pub struct RenderOutput {
     pub region: Region,
     pub stats: TraceStats,
     pub primary_seconds: f64,
+    /// Shading, the shadow stage's set-up included.
     pub shading_seconds: f64,
+    /// Building the shadow stage's light buffers (`light-buffer`).
+    pub light_buffer_seconds: f64,
+    /// Their structure reports, one per light.
+    pub light_buffers: Vec<serde_json::Value>,
 }
 
 /// A tile with the first hit of each of its samples, in the tile's sample
@@ -304,7 +310,9 @@ pub fn render(
     let primary_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let shader = Whitted::new(scene, accel, settings.max_depth);
+    let buffers = shadows::light_buffers(settings.shadows, scene);
+    let light_buffer_seconds = start.elapsed().as_secs_f64();
+    let shader = Whitted::new(scene, accel, settings.max_depth, &buffers);
     if settings.show == Some(show::Show::ShadowCost) {
         stats += charge_shadow_work(&shader, settings, &grid, &mut tiles);
     }
@@ -356,6 +364,8 @@ pub fn render(
         stats,
         primary_seconds,
         shading_seconds: start.elapsed().as_secs_f64(),
+        light_buffer_seconds,
+        light_buffers: buffers.iter().map(LightBuffer::structure).collect(),
     })
 }
 
@@ -378,7 +388,12 @@ fn shade_tile(
     let mut kept = TraceStats::new(settings.time_phases);
     let mut dropped = TraceStats::new(settings.time_phases);
     let lights = shader.scene.lights.len();
-    let mut shadows = Shadows::new(settings.shadows, lights, settings.max_depth);
+    let mut shadows = Shadows::new(
+        settings.shadows,
+        shader.light_buffers,
+        lights,
+        settings.max_depth,
+    );
     let mut colours = Vec::new();
     for (slot, (cell, &hit)) in tile.cells().zip(hits).enumerate() {
         let inside = keep(&cell);

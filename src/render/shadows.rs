@@ -12,18 +12,27 @@
 //!   to be blocked by the same object, which then answers in one test. The
 //!   cache lives for one tile (it starts empty in every tile, so that the
 //!   counters, like the image, are the same for every thread count).
+//! - `light-buffer`: the cache, then, when it misses, the light's light
+//!   buffer ([`LightBuffer`], the same paper's main idea) instead of the
+//!   accelerator: the objects listed in the direction cell of the segment,
+//!   nearest the light first. The buffers are built once per render, in
+//!   the shading phase, one per light.
 //!
 //! Invariant: every answer is the segment's own ray's, exactly: a cached
 //! object is tested with the same [`Primitive::intersect`] on the same ray
 //! (the same `t_min` offset and the light's distance as `t_max`) as every
 //! accelerator and brute force, so when it reports a hit, brute force's
 //! occlusion query, which tests every object so, reports one too. A cache
-//! changes how soon a blocker is found, never whether.
+//! changes how soon a blocker is found, never whether. A light buffer's
+//! answer is exact by its own invariant (see there).
 
+use crate::accel::light_buffer::LightBuffer;
 use crate::accel::{Accelerator, UNNAMED};
 use crate::geometry::Primitive;
 use crate::math::Ray;
+use crate::scene::Scene;
 use crate::stats::TraceStats;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// How shadow rays are answered (`--shadows`).
@@ -35,14 +44,37 @@ pub enum ShadowKind {
     /// The last occluder per light and depth tested first.
     #[default]
     Cache,
+    /// The last occluder first, then the light's light buffer.
+    #[value(name = "light-buffer")]
+    #[serde(rename = "light-buffer")]
+    LightBuffer,
 }
 
 impl ShadowKind {
+    /// Every stage.
+    pub fn all() -> [ShadowKind; 3] {
+        [ShadowKind::Rays, ShadowKind::Cache, ShadowKind::LightBuffer]
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             ShadowKind::Rays => "rays",
             ShadowKind::Cache => "cache",
+            ShadowKind::LightBuffer => "light-buffer",
         }
+    }
+}
+
+/// The light buffers `kind` asks for: one per light of `scene` for
+/// `light-buffer` (built in parallel), none otherwise.
+pub fn light_buffers(kind: ShadowKind, scene: &Scene) -> Vec<LightBuffer> {
+    match kind {
+        ShadowKind::LightBuffer => scene
+            .lights
+            .par_iter()
+            .map(|light| LightBuffer::new(&scene.objects, light.position))
+            .collect(),
+        ShadowKind::Rays | ShadowKind::Cache => Vec::new(),
     }
 }
 
@@ -50,22 +82,31 @@ impl ShadowKind {
 const EMPTY: u32 = u32::MAX;
 
 /// The shadow stage's state within one tile.
-pub struct Shadows {
+pub struct Shadows<'a> {
     kind: ShadowKind,
+    /// The light buffer of each light (`light-buffer`; empty otherwise).
+    buffers: &'a [LightBuffer],
     /// The last occluder of light `l` at depth `d` at `d * lights + l`.
     last: Vec<u32>,
     lights: usize,
 }
 
-impl Shadows {
-    /// An empty cache for `lights` lights and rays up to `max_depth` deep.
-    pub fn new(kind: ShadowKind, lights: usize, max_depth: u32) -> Shadows {
+impl<'a> Shadows<'a> {
+    /// An empty cache for `lights` lights and rays up to `max_depth` deep,
+    /// with the lights' `buffers` for `light-buffer`.
+    pub fn new(
+        kind: ShadowKind,
+        buffers: &'a [LightBuffer],
+        lights: usize,
+        max_depth: u32,
+    ) -> Shadows<'a> {
         let entries = match kind {
             ShadowKind::Rays => 0,
-            ShadowKind::Cache => lights * max_depth as usize,
+            ShadowKind::Cache | ShadowKind::LightBuffer => lights * max_depth as usize,
         };
         Shadows {
             kind,
+            buffers,
             last: vec![EMPTY; entries],
             lights,
         }
@@ -86,7 +127,7 @@ impl Shadows {
         stats.shadow.rays += 1;
         let blocked = match self.kind {
             ShadowKind::Rays => accel.occluded(segment, &mut stats.shadow),
-            ShadowKind::Cache => {
+            ShadowKind::Cache | ShadowKind::LightBuffer => {
                 let entry = &mut self.last[(depth as usize - 1) * self.lights + light];
                 let cached = *entry != EMPTY && {
                     stats.shadow.intersection_tests += 1;
@@ -96,7 +137,13 @@ impl Shadows {
                     stats.shadow_cache_hits += 1;
                     true
                 } else {
-                    match accel.occluder(segment, &mut stats.shadow) {
+                    let found = match self.kind {
+                        ShadowKind::LightBuffer => {
+                            self.buffers[light].occluder(objects, segment, &mut stats.shadow)
+                        }
+                        _ => accel.occluder(segment, &mut stats.shadow),
+                    };
+                    match found {
                         Some(object) => {
                             if object != UNNAMED {
                                 *entry = object;

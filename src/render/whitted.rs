@@ -10,6 +10,7 @@
 //! the scene's [`Scene::ray_offset`], a length relative to the scene's size.
 
 use super::shadows::Shadows;
+use crate::accel::light_buffer::LightBuffer;
 use crate::accel::{Accelerator, Hit};
 use crate::math::{Ray, Vec3};
 use crate::scene::Scene;
@@ -19,15 +20,24 @@ pub struct Whitted<'a> {
     pub scene: &'a Scene,
     pub accel: &'a dyn Accelerator,
     pub max_depth: u32,
+    /// The lights' light buffers, for the `light-buffer` shadow stage
+    /// (empty for the others).
+    pub light_buffers: &'a [LightBuffer],
     offset: f64,
 }
 
 impl<'a> Whitted<'a> {
-    pub fn new(scene: &'a Scene, accel: &'a dyn Accelerator, max_depth: u32) -> Whitted<'a> {
+    pub fn new(
+        scene: &'a Scene,
+        accel: &'a dyn Accelerator,
+        max_depth: u32,
+        light_buffers: &'a [LightBuffer],
+    ) -> Whitted<'a> {
         Whitted {
             scene,
             accel,
             max_depth,
+            light_buffers,
             offset: scene.ray_offset(),
         }
     }

@@ -61,7 +61,7 @@ const OBJECT_TEST_COST: f64 = 1.0;
 
 /// The boxes the hierarchies are built over: each object's bounds padded by
 /// [`PADDING`] times the largest coordinate magnitude among all bounds.
-fn reference_boxes(objects: &[Primitive]) -> Vec<Aabb> {
+pub(crate) fn reference_boxes(objects: &[Primitive]) -> Vec<Aabb> {
     let bounds: Vec<Aabb> = objects.iter().map(Primitive::bounds).collect();
     let scale = bounds.iter().fold(0.0_f64, |s, b| {
         s.max(b.min.abs().max_component())
