@@ -128,7 +128,8 @@ struct ShadowArgs {
     /// occluder per light and ray depth tested first (cache; Haines &
     /// Greenberg 1986); or the cache, then each light's light buffer, a
     /// cube of direction cells listing the objects seen in them (light-buffer;
-    /// Haines & Greenberg 1986). The same answers every way [default: cache].
+    /// Haines & Greenberg 1986). The same answers every way [default:
+    /// light-buffer, the fastest measured].
     #[arg(long, value_enum, default_value_t = ShadowKind::default())]
     shadows: ShadowKind,
 }
@@ -935,6 +936,7 @@ fn run_render(args: RenderArgs) -> CliResult {
                     "primary_visibility": output.primary_seconds,
                     "shading": output.shading_seconds,
                     "shadow_rays_summed_over_threads": output.stats.shadow_nanos as f64 * 1e-9,
+                    "secondary_rays_summed_over_threads": output.stats.secondary_nanos as f64 * 1e-9,
                     "light_buffers": output.light_buffer_seconds,
                     "write": write_seconds,
                     "total": total.elapsed().as_secs_f64(),

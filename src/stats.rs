@@ -141,6 +141,9 @@ pub struct TraceStats {
     /// Time spent answering shadow rays, in nanoseconds summed over threads
     /// (when phases are timed, `--stats`).
     pub shadow_nanos: u64,
+    /// Time spent finding the first hits of reflected and refracted rays,
+    /// in nanoseconds summed over threads (when phases are timed).
+    pub secondary_nanos: u64,
     /// The beam tracer's own counters (zero for ray-by-ray primary visibility).
     pub beam: BeamCounters,
     /// Whether the stages time their phases into these counters (the beam
@@ -186,6 +189,7 @@ impl AddAssign for TraceStats {
         self.shadow_blocked += o.shadow_blocked;
         self.shadow_cache_hits += o.shadow_cache_hits;
         self.shadow_nanos += o.shadow_nanos;
+        self.secondary_nanos += o.secondary_nanos;
         self.beam += o.beam;
         self.time_phases |= o.time_phases;
     }

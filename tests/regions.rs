@@ -484,8 +484,8 @@ fn cli_merge_stats_are_the_whole_renders_counters() {
     ] {
         assert_eq!(w[key], m[key], "{key}");
     }
-    // The beam tracer's phase times and the shadow rays' are timings, not
-    // counts.
+    // The beam tracer's phase times and those of the shadow and secondary
+    // rays are timings, not counts.
     let counts = |v: &serde_json::Value| {
         let mut c = v["counters"].clone();
         for key in [
@@ -497,6 +497,7 @@ fn cli_merge_stats_are_the_whole_renders_counters() {
             c["beam"].as_object_mut().unwrap().remove(key);
         }
         c.as_object_mut().unwrap().remove("shadow_nanos");
+        c.as_object_mut().unwrap().remove("secondary_nanos");
         c
     };
     assert_eq!(counts(&w), counts(&m));

@@ -228,3 +228,46 @@ fn shadow_cost_pictures_the_shadow_work() {
     assert!(heat(&rays) > 0.0);
     assert_ne!(heat(&rays), heat(&cache));
 }
+
+/// With more lights than the light buffers' memory cap allows, the first
+/// lights get buffers and the others' shadow rays go to the accelerator:
+/// the image is the same to the bit.
+#[test]
+fn lights_beyond_the_light_buffers_cap_use_the_accelerator() {
+    use octobeam::accel::light_buffer::LightBuffer;
+    use octobeam::render::shadows::LIGHT_BUFFER_BYTES;
+    use octobeam::scene::{nff, ParseOptions};
+    let base = Scene::default_scene();
+    let fit = LIGHT_BUFFER_BYTES / LightBuffer::max_bytes(base.objects.len());
+    let mut text = String::from(
+        "v\nfrom 0 -6 2\nat 0 0 0\nup 0 0 1\nangle 40\nhither 0.01\nresolution 24 18\n\
+         b 0.1 0.1 0.2\nf 0.8 0.6 0.4 0.7 0.3 20 0 1\ns 0 0 0 1\ns 1.5 0 0.5 0.4\n\
+         p 4\n-4 -4 -1\n4 -4 -1\n4 4 -1\n-4 4 -1\n",
+    );
+    for i in 0..fit + 3 {
+        let a = i as f64 * 0.7;
+        text += &format!(
+            "l {} {} {} 0.05 0.05 0.05\n",
+            5.0 * a.cos(),
+            5.0 * a.sin(),
+            3.0 + (i % 5) as f64
+        );
+    }
+    let scene = nff::parse(text.as_bytes(), "<lights>", &ParseOptions::default()).unwrap();
+    let settings = |shadows| RenderSettings {
+        shadows,
+        ..RenderSettings::for_scene(&scene)
+    };
+    let rays = common::render_in_pool(&scene, &settings(ShadowKind::Rays), 1, MethodName::DEFAULT);
+    let buffered = common::render_in_pool(
+        &scene,
+        &settings(ShadowKind::LightBuffer),
+        2,
+        MethodName::DEFAULT,
+    );
+    assert_eq!(buffered.light_buffers.len(), fit.min(scene.lights.len()));
+    assert!(buffered.light_buffers.len() < scene.lights.len());
+    assert!(buffered.image.pixels == rays.image.pixels);
+    assert_eq!(buffered.stats.shadow_blocked, rays.stats.shadow_blocked);
+    assert!(rays.stats.shadow_blocked > 0);
+}

@@ -188,6 +188,16 @@ impl LightBuffer {
         }
     }
 
+    /// An upper bound of the bytes a light buffer over `objects` objects
+    /// holds, by the resolution rule.
+    pub fn max_bytes(objects: usize) -> usize {
+        let most_cells = 6 * (MAX_SIDE * MAX_SIDE) as usize;
+        let cells = (CELLS_PER_OBJECT * objects).max(6 * 8 * 8).min(most_cells);
+        let refs = (REFS_PER_OBJECT * objects).max(MIN_REFS).max(6 * objects);
+        let entry = std::mem::size_of::<Entry>();
+        4 * (cells + 1) + entry * (refs + objects)
+    }
+
     /// An object hit by `segment`, a ray from a point toward this light
     /// whose `t_max` is the light's distance, if any: the first found.
     pub fn occluder(
@@ -412,6 +422,8 @@ mod tests {
             assert!(buffer.side.is_power_of_two() && buffer.side <= MAX_SIDE);
             let budget = (REFS_PER_OBJECT * scene.objects.len()).max(MIN_REFS);
             assert!(buffer.entries.len() <= budget || buffer.side == 1);
+            let bytes = buffer.structure()["bytes"].as_u64().unwrap() as usize;
+            assert!(bytes <= LightBuffer::max_bytes(scene.objects.len()));
             for &p in &points {
                 let to = light - p;
                 let distance = to.length();

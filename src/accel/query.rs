@@ -18,6 +18,11 @@ use std::ops::ControlFlow;
 
 /// What a traversal does with each object it reaches.
 pub(crate) trait ObjectQuery {
+    /// Whether the query gains from meeting objects nearest first (a
+    /// closest hit culls by its best `t`; any hit never culls, and a
+    /// traversal may then skip ordering children).
+    const NEAREST_FIRST: bool;
+
     /// Tests one object. `Break` ends the traversal; `Continue(t)` tells it
     /// to cull boxes entered beyond `t` from now on.
     fn test(&mut self, object: u32, counters: &mut RayCounters) -> ControlFlow<(), f64>;
@@ -62,6 +67,8 @@ impl<'a> ClosestHit<'a> {
 }
 
 impl ObjectQuery for ClosestHit<'_> {
+    const NEAREST_FIRST: bool = true;
+
     #[inline]
     fn test(&mut self, object: u32, counters: &mut RayCounters) -> ControlFlow<(), f64> {
         counters.intersection_tests += 1;
@@ -99,6 +106,8 @@ impl<'a> AnyHit<'a> {
 }
 
 impl ObjectQuery for AnyHit<'_> {
+    const NEAREST_FIRST: bool = false;
+
     #[inline]
     fn test(&mut self, object: u32, counters: &mut RayCounters) -> ControlFlow<(), f64> {
         counters.intersection_tests += 1;

@@ -23,8 +23,10 @@
 //! number of threads, so every output but the times is the same from run to
 //! run. Brute force is skipped, with the reason recorded in its row, where
 //! its cost, estimated as objects × primary rays, is above
-//! [`BenchConfig::brute_limit`]. A beam cell has one more, untimed, run with
-//! the beam tracer's phase timers on, for the shares of its phases.
+//! [`BenchConfig::brute_limit`]. A beam cell, and every cell of whole
+//! renders, has one more, untimed, run with the phase timers on: the shares
+//! of the beam tracer's phases, the seconds of shadow rays and of reflected
+//! and refracted rays (`shadow_s_timed`, `secondary_s_timed`).
 //!
 //! [`report`] writes the tables (CSV, JSON, Markdown), [`plot`] the figures
 //! (SVG).
@@ -282,6 +284,11 @@ pub struct Measurement {
     pub stats: TraceStats,
     /// The beam tracer's phase shares (beam cells only).
     pub beam_phases: Option<[(&'static str, f64); 4]>,
+    /// Seconds answering shadow rays, and finding the first hits of
+    /// reflected and refracted rays, in the phase-timing run (renders only:
+    /// timing each ray slows that run, so the repeats are not timed so).
+    pub shadow_seconds: Option<f64>,
+    pub secondary_seconds: Option<f64>,
     /// The method's structure report.
     pub structure: serde_json::Value,
 }
@@ -545,8 +552,9 @@ impl Bench {
     /// Runs every cell: the repeats in rounds (every cell once, then every
     /// cell again, ...), so that a burst of load from elsewhere on the
     /// machine falls on one repeat of many cells, which their medians
-    /// discard, rather than on every repeat of one cell; then the beam
-    /// cells' phase-timing runs. Tells `progress` before each run.
+    /// discard, rather than on every repeat of one cell; then the
+    /// phase-timing runs (beam cells and renders). Tells `progress` before
+    /// each run.
     pub fn run(
         &self,
         progress: &mut dyn FnMut(&BenchProgress),
@@ -567,7 +575,10 @@ impl Bench {
             .chain(
                 measured
                     .iter()
-                    .filter(|&&i| self.config.methods[cells[i].method].beam.is_some())
+                    .filter(|&&i| {
+                        self.config.methods[cells[i].method].beam.is_some()
+                            || !self.config.primary_only
+                    })
                     .map(|&i| (i, true)),
             )
             .collect();
@@ -611,7 +622,7 @@ impl Bench {
                 })?;
             match timed {
                 false => runs[i].push(run),
-                true => phases[i] = Some(run.stats.beam.phase_shares()),
+                true => phases[i] = Some(run.stats),
             }
             work_done += cell.primary_rays();
         }
@@ -619,8 +630,9 @@ impl Bench {
             .iter()
             .zip(skips)
             .zip(runs.into_iter().zip(phases))
-            .map(|((cell, skip), (runs, beam_phases))| {
+            .map(|((cell, skip), (runs, timed))| {
                 let bench_scene = &self.scenes[cell.scene];
+                let beam = self.config.methods[cell.method].beam.is_some();
                 Row {
                     scene: bench_scene.spec.clone(),
                     objects: bench_scene.scene.objects.len(),
@@ -631,7 +643,7 @@ impl Bench {
                     primary_rays: cell.primary_rays(),
                     outcome: match skip {
                         Some(reason) => Outcome::Skipped(reason),
-                        None => Outcome::Measured(Box::new(measurement(&runs, beam_phases))),
+                        None => Outcome::Measured(Box::new(measurement(&runs, timed, beam))),
                     },
                 }
             })
@@ -726,8 +738,11 @@ impl Bench {
     }
 }
 
-/// A measured cell from its timed runs (at least one) and its phase shares.
-fn measurement(runs: &[Run], beam_phases: Option<[(&'static str, f64); 4]>) -> Measurement {
+/// A measured cell from its timed runs (at least one) and the counters of
+/// its phase-timing run, if it had one (`beam`: whether the method's
+/// primary stage is the beam tracer, whose phase shares it gives).
+fn measurement(runs: &[Run], timed: Option<TraceStats>, beam: bool) -> Measurement {
+    let seconds = |nanos: fn(&TraceStats) -> u64| timed.as_ref().map(|t| nanos(t) as f64 * 1e-9);
     let spread = |f: fn(&Run) -> f64| Spread::of(&runs.iter().map(f).collect::<Vec<_>>());
     let first = &runs[0];
     Measurement {
@@ -739,7 +754,9 @@ fn measurement(runs: &[Run], beam_phases: Option<[(&'static str, f64); 4]>) -> M
             .map(|_| spread(|r| r.shading.unwrap_or(f64::NAN))),
         total: spread(|r| r.total),
         stats: first.stats,
-        beam_phases,
+        beam_phases: timed.filter(|_| beam).map(|t| t.beam.phase_shares()),
+        shadow_seconds: seconds(|t| t.shadow_nanos).filter(|_| first.shading.is_some()),
+        secondary_seconds: seconds(|t| t.secondary_nanos).filter(|_| first.shading.is_some()),
         structure: first.structure.clone(),
     }
 }

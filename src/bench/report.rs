@@ -185,6 +185,14 @@ pub fn columns(meta: &Meta, row: &Row) -> Vec<(String, Value)> {
         }
     }
     c.push((
+        "shadow_s_timed".into(),
+        json!(m.and_then(|m| m.shadow_seconds)),
+    ));
+    c.push((
+        "secondary_s_timed".into(),
+        json!(m.and_then(|m| m.secondary_seconds)),
+    ));
+    c.push((
         "primary_rays_per_second".into(),
         json!(m.map(|m| row.primary_rays as f64 / m.primary.median)),
     ));
@@ -195,9 +203,17 @@ pub fn columns(meta: &Meta, row: &Row) -> Vec<(String, Value)> {
         ("reflected_rays", stats.map(|s| s.reflected.rays)),
         ("refracted_rays", stats.map(|s| s.refracted.rays)),
         ("intersection_tests", stats.map(|s| s.intersection_tests())),
+        ("shadow_blocked", stats.map(|s| s.shadow_blocked)),
+        ("shadow_cache_hits", stats.map(|s| s.shadow_cache_hits)),
     ] {
         c.push((name.into(), json!(count)));
     }
+    c.push((
+        "tests_per_shadow_ray".into(),
+        json!(stats
+            .filter(|s| s.shadow.rays > 0)
+            .map(|s| s.shadow.intersection_tests as f64 / s.shadow.rays as f64)),
+    ));
     let rays = row.primary_rays.max(1) as f64;
     for p in RAY_COUNTERS.iter().chain(&BEAM_COUNTERS) {
         c.push((
@@ -494,6 +510,8 @@ fn largest_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
             "build",
             "primary visibility",
             "shading",
+            "of which shadow rays (timed run)",
+            "reflected and refracted rays (timed run)",
             "total",
             "primary rays/s (millions)",
         ],
@@ -504,6 +522,8 @@ fn largest_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
                 seconds(m.build.median),
                 seconds(m.primary.median),
                 m.shading.map_or("-".into(), |s| seconds(s.median)),
+                m.shadow_seconds.map_or("-".into(), seconds),
+                m.secondary_seconds.map_or("-".into(), seconds),
                 seconds(m.total.median),
                 format!("{:.2}", row.primary_rays as f64 / m.primary.median / 1e6),
             ])

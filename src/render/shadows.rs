@@ -42,9 +42,9 @@ pub enum ShadowKind {
     /// One occlusion query per segment through the accelerator.
     Rays,
     /// The last occluder per light and depth tested first.
-    #[default]
     Cache,
     /// The last occluder first, then the light's light buffer.
+    #[default]
     #[value(name = "light-buffer")]
     #[serde(rename = "light-buffer")]
     LightBuffer,
@@ -65,15 +65,24 @@ impl ShadowKind {
     }
 }
 
-/// The light buffers `kind` asks for: one per light of `scene` for
-/// `light-buffer` (built in parallel), none otherwise.
+/// The most the light buffers of one render may hold, in bytes, by
+/// [`LightBuffer::max_bytes`].
+pub const LIGHT_BUFFER_BYTES: usize = 256 << 20;
+
+/// The light buffers `kind` asks for: for `light-buffer`, one per light of
+/// `scene` (built in parallel), as many lights, in file order, as fit in
+/// [`LIGHT_BUFFER_BYTES`] (the others' shadow rays go to the accelerator,
+/// behind the cache); none otherwise.
 pub fn light_buffers(kind: ShadowKind, scene: &Scene) -> Vec<LightBuffer> {
     match kind {
-        ShadowKind::LightBuffer => scene
-            .lights
-            .par_iter()
-            .map(|light| LightBuffer::new(&scene.objects, light.position))
-            .collect(),
+        ShadowKind::LightBuffer => {
+            let each = LightBuffer::max_bytes(scene.objects.len());
+            let lights = scene.lights.len().min(LIGHT_BUFFER_BYTES / each);
+            scene.lights[..lights]
+                .par_iter()
+                .map(|light| LightBuffer::new(&scene.objects, light.position))
+                .collect()
+        }
         ShadowKind::Rays | ShadowKind::Cache => Vec::new(),
     }
 }
@@ -84,7 +93,8 @@ const EMPTY: u32 = u32::MAX;
 /// The shadow stage's state within one tile.
 pub struct Shadows<'a> {
     kind: ShadowKind,
-    /// The light buffer of each light (`light-buffer`; empty otherwise).
+    /// The light buffer of each light that has one (`light-buffer`: the
+    /// first lights; empty otherwise).
     buffers: &'a [LightBuffer],
     /// The last occluder of light `l` at depth `d` at `d * lights + l`.
     last: Vec<u32>,
@@ -137,11 +147,9 @@ impl<'a> Shadows<'a> {
                     stats.shadow_cache_hits += 1;
                     true
                 } else {
-                    let found = match self.kind {
-                        ShadowKind::LightBuffer => {
-                            self.buffers[light].occluder(objects, segment, &mut stats.shadow)
-                        }
-                        _ => accel.occluder(segment, &mut stats.shadow),
+                    let found = match self.buffers.get(light) {
+                        Some(buffer) => buffer.occluder(objects, segment, &mut stats.shadow),
+                        None => accel.occluder(segment, &mut stats.shadow),
                     };
                     match found {
                         Some(object) => {

@@ -15,6 +15,7 @@ use crate::accel::{Accelerator, Hit};
 use crate::math::{Ray, Vec3};
 use crate::scene::Scene;
 use crate::stats::{RayKind, TraceStats};
+use std::time::Instant;
 
 pub struct Whitted<'a> {
     pub scene: &'a Scene,
@@ -66,9 +67,14 @@ impl<'a> Whitted<'a> {
         shadows: &mut Shadows,
         stats: &mut TraceStats,
     ) -> Vec3 {
+        let start = stats.time_phases.then(Instant::now);
         let counters = stats.counters(kind);
         counters.rays += 1;
-        match self.accel.intersect(ray, counters) {
+        let hit = self.accel.intersect(ray, counters);
+        if let Some(start) = start {
+            stats.secondary_nanos += start.elapsed().as_nanos() as u64;
+        }
+        match hit {
             Some(hit) => self.shade_hit(ray, hit, depth, shadows, stats),
             None => self.scene.background,
         }

@@ -353,13 +353,14 @@ impl<const W: usize> Traversal for WideBvh<'_, W> {
                 counters.node_visits += 1;
                 counters.box_tests += node.len as u64;
                 let entries = self.entries(node, &test, cull);
-                // The children entered, nearest first (ties in lane order).
+                // The children entered, nearest first (ties in lane order),
+                // or in lane order for a query that does not gain from it.
                 let mut hit = [(Slot::default(), 0.0f64); W];
                 let mut n = 0;
                 for (lane, entry) in entries.iter().enumerate() {
                     if let Some(e) = *entry {
                         let mut at = n;
-                        while at > 0 && hit[at - 1].1 > e {
+                        while Q::NEAREST_FIRST && at > 0 && hit[at - 1].1 > e {
                             hit[at] = hit[at - 1];
                             at -= 1;
                         }
