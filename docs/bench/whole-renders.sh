@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# Whole renders (depth 5) of eight scenes at 640x480 and 1280x1024, 1 and 4
+# spp, one thread, two configurations alternating render by render, 3 times:
+#   baseline: every ray one by one through the SAH BVH, shadow rays one by
+#             one (--primary rays --accel bvh-sah --shadows rays)
+#   default:  the default method and shadow stage (beams, bvh-wide, the
+#             light buffer behind the shadow cache)
+# Every render runs with --stats, which times each shadow query and each
+# reflected or refracted ray's first hit (seconds.shadow_rays_summed_over_
+# threads, seconds.secondary_rays_summed_over_threads); those timers slow
+# both configurations by the same few tens of nanoseconds a ray.
+# Writes docs/bench/whole-renders/results.jsonl and report.md. About twenty
+# minutes on two cores.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+cargo build --release
+out=docs/bench/whole-renders
+mkdir -p "$out"
+results=$out/results.jsonl.tmp
+: > "$results"
+declare -A configs=(
+    [baseline]="--primary rays --accel bvh-sah --shadows rays"
+    [default]=""
+)
+for scene in balls-4 teapot-6 gears-4 mount-6 rings-7 tetra-6 paper-random paper-cluster; do
+    for setting in "640 480 1" "640 480 4" "1280 1024 1" "1280 1024 4"; do
+        read -r width height spp <<< "$setting"
+        for repeat in 1 2 3; do
+            for config in baseline default; do
+                # shellcheck disable=SC2086
+                ./target/release/octobeam render "$scene" --width "$width" --height "$height" \
+                    --threads 1 --spp "$spp" ${configs[$config]} --stats -o /dev/null \
+                    | python3 -c "import json, sys; r = json.load(sys.stdin); \
+r.pop('structure'); r.pop('light_buffers'); r['config'] = '$config'; print(json.dumps(r))" \
+                    >> "$results"
+            done
+        done
+    done
+done
+mv "$results" "$out/results.jsonl"
+python3 - "$out" <<'PY'
+import json, statistics, subprocess, sys
+out = sys.argv[1]
+rows = [json.loads(l) for l in open(f"{out}/results.jsonl")]
+commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+scenes = list(dict.fromkeys(r["scene"] for r in rows))
+settings = list(dict.fromkeys((r["width"], r["height"], r["spp"]) for r in rows))
+def pick(scene, setting, config):
+    return [r for r in rows if r["scene"] == scene and (r["width"], r["height"], r["spp"]) == setting
+            and r["config"] == config]
+def med(scene, setting, config, key):
+    return statistics.median(key(r) for r in pick(scene, setting, config))
+total = lambda r: r["seconds"]["build"] + r["seconds"]["primary_visibility"] + r["seconds"]["shading"]
+lines = ["# Whole renders, depth 5: the default method against every ray through bvh-sah", "",
+         f"- source: {commit}; command: `docs/bench/whole-renders.sh`",
+         "- one thread, medians of 3 renders, the two configurations alternating;",
+         "  baseline = `--primary rays --accel bvh-sah --shadows rays`, default = no method options",
+         "  (beams + bvh-wide, `--shadows light-buffer`)",
+         "- seconds: build + primary visibility + shading = total; shadow and secondary are the",
+         "  time inside shadow queries and inside reflected/refracted rays' first-hit searches",
+         "  (timed per ray, summed; part of shading)", ""]
+for setting in settings:
+    w, h, spp = setting
+    lines += [f"## {w}x{h}, {spp} spp", "",
+              "| scene | config | primary | shadow | secondary | shading | total | baseline / default | "
+              "primary rays | shadow rays | reflected | refracted | tests per shadow ray |",
+              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for s in scenes:
+        t = {c: med(s, setting, c, total) for c in ["baseline", "default"]}
+        for c in ["baseline", "default"]:
+            r = pick(s, setting, c)[0]
+            sec = lambda k: med(s, setting, c, lambda r: r["seconds"][k])
+            ratio = f"**{t['baseline'] / t['default']:.2f}**" if c == "default" else ""
+            lines.append(f"| {s} | {c} | {sec('primary_visibility'):.3f} | "
+                         f"{sec('shadow_rays_summed_over_threads'):.3f} | "
+                         f"{sec('secondary_rays_summed_over_threads'):.3f} | {sec('shading'):.3f} | "
+                         f"{t[c]:.3f} | {ratio} | {r['rays']['primary']:,} | {r['rays']['shadow']:,} | "
+                         f"{r['rays']['reflected']:,} | {r['rays']['refracted']:,} | "
+                         f"{r['tests_per_shadow_ray']:.2f} |")
+    lines.append("")
+open(f"{out}/report.md", "w").write("\n".join(lines))
+print("\n".join(lines))
+PY
