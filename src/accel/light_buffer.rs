@@ -10,26 +10,31 @@
 //!
 //! Exactness (every answer brute force's `occluded` for the same segment):
 //! an object hit by the segment at some `t` in `(t_min, t_max)` has the
-//! computed point `ray.at(t)` strictly inside its padded reference box (the
-//! bounding-volume hierarchies' fact, [`super::bvh`]), on the segment's line,
-//! which passes the light within a few units in the last place of the
-//! scene's scale `S`; so its direction from the light differs from the
-//! segment's by at most about `1e-15 S / d`, `d` the box's distance from the
-//! light. Boxes within [`NEAR_LIGHT`]` * S` of the light are listed for
-//! every direction; every other box's footprint is widened by one whole
-//! cell (at least `2 / 512` in the face's tangent coordinates, far above
-//! `1e-9`), so the segment's cell lists it. The distance test only skips
-//! boxes farther from the light than the point itself (with a relative
-//! margin), which no point of the segment can reach. The objects found are
-//! tested with [`Primitive::intersect`] on the segment's own ray, like every
-//! method.
+//! computed point `q = ray.at(t)` strictly inside its padded reference box
+//! (the bounding-volume hierarchies' fact, [`super::bvh`]), on the
+//! segment's line, which passes the light within a few units in the last
+//! place of `7 S` (`S` the largest coordinate magnitude of the boxes and the
+//! light); so the direction of `q` from the light differs from the
+//! segment's by at most about `7e-15 S / |q - L|`. Boxes within
+//! [`NEAR_LIGHT`]` * S` of the light are listed for every direction; for
+//! every other box `|q - L| >= 1e-4 S`, the angle is below `1e-10` and the
+//! tangent error below `2e-10`, far inside the [`TANGENT_MARGIN`] of `1e-8`
+//! its footprint is widened by. The cell of a tangent is computed by one
+//! expression for footprints and look-ups, monotone in the tangent, so the
+//! segment's cell lists the object. The distance test only skips boxes
+//! farther from the light than the point itself (with a relative margin),
+//! which no point of the segment can reach. The objects found are tested
+//! with [`Primitive::intersect`] on the segment's own ray, like every
+//! method. (`docs/design/light-buffer.md` has the argument at length.)
 //!
 //! Invariants: cells are numbered `face * side^2 + row * side + column`,
-//! faces `2 * axis + (direction negative)`; within a cell objects are in
+//! faces `2 * axis + (direction negative)`, each face's cells covering its
+//! window (the tangents its footprints span); within a cell objects are in
 //! increasing order of their boxes' (conservative) distance from the light,
 //! ties in index order; `side` is a power of two from 1 to [`MAX_SIDE`],
-//! the largest for which the lists hold at most [`REFS_PER_OBJECT`]
-//! references per object (at least [`MIN_REFS`]).
+//! the largest for which the cells number at most [`CELLS_PER_OBJECT`] per
+//! object (down to 8) and the lists hold at most [`REFS_PER_OBJECT`]
+//! references per object (at least [`MIN_REFS`], at most `2^31`).
 
 use super::bvh::reference_boxes;
 use crate::geometry::Primitive;
@@ -48,6 +53,9 @@ pub const REFS_PER_OBJECT: usize = 32;
 pub const CELLS_PER_OBJECT: usize = 64;
 /// References the lists may always hold.
 pub const MIN_REFS: usize = 1 << 20;
+/// References the lists never exceed above a side of 1 (where they hold
+/// at most six per object), so that cell offsets fit in `u32`.
+pub const MAX_REFS: usize = 1 << 31;
 
 /// An object of a cell's list with its box's distance from the light,
 /// rounded down.
@@ -57,8 +65,8 @@ struct Entry {
     near: f32,
 }
 
-/// The part of a face the buffer divides into cells: the tangents from
-/// `low` to `low + 1 / scale * side`, per tangent axis.
+/// The part of a face the buffer divides into cells: per tangent axis, the
+/// tangents from `low` to `low + side / scale`.
 #[derive(Clone, Copy, Debug)]
 struct Window {
     low: [f64; 2],
@@ -126,7 +134,7 @@ impl LightBuffer {
                 *span = [span[0].min(t[0]), span[1].max(t[1])];
             }
         }
-        let budget = (REFS_PER_OBJECT * objects.len()).max(MIN_REFS);
+        let budget = (REFS_PER_OBJECT * objects.len()).clamp(MIN_REFS, MAX_REFS);
         let mut side = MAX_SIDE;
         while side > 8 && 6 * (side * side) as usize > CELLS_PER_OBJECT * objects.len() {
             side /= 2;
@@ -420,7 +428,7 @@ mod tests {
             let buffer = LightBuffer::new(&scene.objects, light);
             everywhere += buffer.everywhere.len();
             assert!(buffer.side.is_power_of_two() && buffer.side <= MAX_SIDE);
-            let budget = (REFS_PER_OBJECT * scene.objects.len()).max(MIN_REFS);
+            let budget = (REFS_PER_OBJECT * scene.objects.len()).clamp(MIN_REFS, MAX_REFS);
             assert!(buffer.entries.len() <= budget || buffer.side == 1);
             let bytes = buffer.structure()["bytes"].as_u64().unwrap() as usize;
             assert!(bytes <= LightBuffer::max_bytes(scene.objects.len()));

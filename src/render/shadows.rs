@@ -67,7 +67,7 @@ impl ShadowKind {
 
 /// The most the light buffers of one render may hold, in bytes, by
 /// [`LightBuffer::max_bytes`].
-pub const LIGHT_BUFFER_BYTES: usize = 256 << 20;
+pub const LIGHT_BUFFER_BYTES: usize = 1 << 30;
 
 /// The light buffers `kind` asks for: for `light-buffer`, one per light of
 /// `scene` (built in parallel), as many lights, in file order, as fit in
