@@ -165,11 +165,13 @@ impl ImageArgs {
         Ok(())
     }
 
-    /// Writes `image` to `output`: a region file (with `header`) for a
-    /// name ending in `.region`, else PNG, PPM or PFM by the name.
-    fn save(&self, output: &Path, image: &Image, header: &PartHeader) -> CliResult {
+    /// Writes `image` to `output`: a region file for a name ending in
+    /// `.region`, with the header `header` makes (made only then: the
+    /// scene's fingerprint takes a second on a scene of a million objects),
+    /// else PNG, PPM or PFM by the name.
+    fn save(&self, output: &Path, image: &Image, header: impl FnOnce() -> PartHeader) -> CliResult {
         if region_file::is_region_path(output) {
-            return region_file::write(output, header, image).map_err(|e| {
+            return region_file::write(output, &header(), image).map_err(|e| {
                 format!("{}: cannot write the region file: {e}", output.display()).into()
             });
         }
@@ -866,8 +868,8 @@ fn run_render(args: RenderArgs) -> CliResult {
     refuse_to_overwrite(&args.output, args.scene.as_deref())?;
     let grid = settings.sample_grid(&scene)?;
     let method = args.method.method()?;
-    let record = RenderRecord::new(&scene, &settings, &method);
-    if args.skip_existing && already_rendered(&args.output, &record, &region)? {
+    let record = || RenderRecord::new(&scene, &settings, &method);
+    if args.skip_existing && already_rendered(&args.output, &record(), &region)? {
         eprintln!(
             "{}: already holds the region {region} of this render; skipped",
             args.output.display()
@@ -897,8 +899,8 @@ fn run_render(args: RenderArgs) -> CliResult {
         .scene
         .as_ref()
         .map_or("<default scene>".to_string(), |p| p.display().to_string());
-    let header = PartHeader {
-        render: record,
+    let header = || PartHeader {
+        render: record(),
         scene: scene_name.clone(),
         region,
         counters: output.stats,
@@ -909,7 +911,7 @@ fn run_render(args: RenderArgs) -> CliResult {
         },
     };
     let start = Instant::now();
-    args.image.save(&args.output, &output.image, &header)?;
+    args.image.save(&args.output, &output.image, header)?;
     let write_seconds = start.elapsed().as_secs_f64();
     if args.stats {
         let mut report = json!({
@@ -1058,7 +1060,7 @@ fn run_merge(args: MergeArgs) -> CliResult {
         .into());
     }
     let Merged { header, image } = merge::merge(&args.parts, &args.memory.limit())?;
-    args.image.save(&args.output, &image, &header)?;
+    args.image.save(&args.output, &image, || header.clone())?;
     if args.stats {
         let r = &header.render;
         let mut report = json!({
