@@ -269,6 +269,25 @@ impl Aabb {
         o.is_empty() || (self.contains(o.min) && self.contains(o.max))
     }
 
+    /// The largest magnitude of its corners' coordinates.
+    pub fn magnitude(&self) -> f64 {
+        self.min
+            .abs()
+            .max_component()
+            .max(self.max.abs().max_component())
+    }
+
+    /// The distance from `p` to the box (zero inside it).
+    pub fn distance_to(&self, p: Vec3) -> f64 {
+        let gap = |v: f64, lo: f64, hi: f64| (lo - v).max(v - hi).max(0.0);
+        Vec3::new(
+            gap(p.x, self.min.x, self.max.x),
+            gap(p.y, self.min.y, self.max.y),
+            gap(p.z, self.min.z, self.max.z),
+        )
+        .length()
+    }
+
     /// The box grown by `margin` on every side.
     pub fn expanded(&self, margin: f64) -> Aabb {
         Aabb::new(
@@ -303,6 +322,26 @@ impl Aabb {
             exit = exit.min(far);
         }
         (enter, exit)
+    }
+}
+
+/// `x` rounded to an `f32` not above it.
+pub fn f32_down(x: f64) -> f32 {
+    let f = x as f32;
+    if f as f64 > x {
+        f.next_down()
+    } else {
+        f
+    }
+}
+
+/// `x` rounded to an `f32` not below it.
+pub fn f32_up(x: f64) -> f32 {
+    let f = x as f32;
+    if (f as f64) < x {
+        f.next_up()
+    } else {
+        f
     }
 }
 

@@ -13,6 +13,8 @@
 # --stats) and report.md (medians and ratios). About half an hour.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+# shellcheck source=docs/bench/stats-line.sh
+source docs/bench/stats-line.sh
 cargo build --release
 out=docs/bench/shadows
 mkdir -p "$out"
@@ -30,12 +32,9 @@ for scene in balls-4 teapot-6 gears-4 paper-random; do
         for repeat in 1 2 3; do
             for config in baseline rays cache light-buffer; do
                 # shellcheck disable=SC2086
-                ./target/release/octobeam render "$scene" --width 1280 --height 1024 \
-                    --threads 1 --max-depth "$depth" --spp "$spp" ${configs[$config]} \
-                    --stats -o /dev/null \
-                    | python3 -c "import json, sys; r = json.load(sys.stdin); \
-r.pop('structure'); r['config'] = '$config'; r['max_depth'] = $depth; \
-print(json.dumps(r))" >> "$results"
+                stats_line "{\"config\": \"$config\", \"max_depth\": $depth}" "$scene" \
+                    --width 1280 --height 1024 --max-depth "$depth" --spp "$spp" \
+                    ${configs[$config]} >> "$results"
             done
         done
     done

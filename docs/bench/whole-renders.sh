@@ -13,6 +13,8 @@
 # minutes on two cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+# shellcheck source=docs/bench/stats-line.sh
+source docs/bench/stats-line.sh
 cargo build --release
 out=docs/bench/whole-renders
 mkdir -p "$out"
@@ -28,11 +30,8 @@ for scene in balls-4 teapot-6 gears-4 mount-6 rings-7 tetra-6 paper-random paper
         for repeat in 1 2 3; do
             for config in baseline default; do
                 # shellcheck disable=SC2086
-                ./target/release/octobeam render "$scene" --width "$width" --height "$height" \
-                    --threads 1 --spp "$spp" ${configs[$config]} --stats -o /dev/null \
-                    | python3 -c "import json, sys; r = json.load(sys.stdin); \
-r.pop('structure'); r.pop('light_buffers'); r['config'] = '$config'; print(json.dumps(r))" \
-                    >> "$results"
+                stats_line "{\"config\": \"$config\"}" "$scene" --width "$width" \
+                    --height "$height" --spp "$spp" ${configs[$config]} >> "$results"
             done
         done
     done

@@ -38,7 +38,7 @@
 
 use super::bvh::reference_boxes;
 use crate::geometry::Primitive;
-use crate::math::{Aabb, Ray, Vec3};
+use crate::math::{f32_down, Aabb, Ray, Vec3};
 use crate::stats::RayCounters;
 
 /// Boxes nearer the light than this times the scene's scale are listed for
@@ -106,10 +106,9 @@ impl LightBuffer {
     /// The light buffer of the light at `light` over `objects`.
     pub fn new(objects: &[Primitive], light: Vec3) -> LightBuffer {
         let boxes = reference_boxes(objects);
-        let scale = boxes.iter().fold(light.abs().max_component(), |s, b| {
-            s.max(b.min.abs().max_component())
-                .max(b.max.abs().max_component())
-        });
+        let scale = boxes
+            .iter()
+            .fold(light.abs().max_component(), |s, b| s.max(b.magnitude()));
         // Objects by their boxes' distance from the light, then index.
         let mut order: Vec<(f32, u32)> = boxes
             .iter()
@@ -271,19 +270,7 @@ impl LightBuffer {
 /// The distance from `light` to the box `b` (zero inside it), rounded down
 /// with a relative margin for its own rounding.
 fn distance_below(b: &Aabb, light: Vec3) -> f32 {
-    let gap = |lo: f64, hi: f64, p: f64| (lo - p).max(p - hi).max(0.0);
-    let (x, y, z) = (
-        gap(b.min.x, b.max.x, light.x),
-        gap(b.min.y, b.max.y, light.y),
-        gap(b.min.z, b.max.z, light.z),
-    );
-    let d = (x * x + y * y + z * z).sqrt() * (1.0 - 1e-9);
-    let f = d as f32;
-    if f64::from(f) > d {
-        f.next_down()
-    } else {
-        f
-    }
+    f32_down(b.distance_to(light) * (1.0 - 1e-9))
 }
 
 /// Pushes onto `faces` the faces on which the box `b` is seen from

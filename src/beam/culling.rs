@@ -60,7 +60,7 @@ impl CameraView {
         let near: Vec<f64> = tree
             .object_bounds
             .iter()
-            .map(|b| (distance(camera.eye, b) - tree.margin).max(0.0))
+            .map(|b| (b.distance_to(camera.eye) - tree.margin).max(0.0))
             .collect();
         let by_distance = cells.sorted_by(&near);
         let mut edges = Vec::new();
@@ -447,16 +447,6 @@ fn sphere_row(camera: &Camera, centre: Vec3, threshold: f64, y: f64) -> Span {
 }
 
 /// Euclidean distance from `p` to the box (0 inside).
-fn distance(p: Vec3, b: &Aabb) -> f64 {
-    let gap = |v: f64, lo: f64, hi: f64| (lo - v).max(v - hi).max(0.0);
-    Vec3::new(
-        gap(p.x, b.min.x, b.max.x),
-        gap(p.y, b.min.y, b.max.y),
-        gap(p.z, b.min.z, b.max.z),
-    )
-    .length()
-}
-
 /// `(min, max)` corners of the bounding box of some points.
 fn bounding_box(points: impl Iterator<Item = Point>) -> (Point, Point) {
     points.fold(

@@ -63,10 +63,7 @@ const OBJECT_TEST_COST: f64 = 1.0;
 /// [`PADDING`] times the largest coordinate magnitude among all bounds.
 pub(crate) fn reference_boxes(objects: &[Primitive]) -> Vec<Aabb> {
     let bounds: Vec<Aabb> = objects.iter().map(Primitive::bounds).collect();
-    let scale = bounds.iter().fold(0.0_f64, |s, b| {
-        s.max(b.min.abs().max_component())
-            .max(b.max.abs().max_component())
-    });
+    let scale = bounds.iter().fold(0.0_f64, |s, b| s.max(b.magnitude()));
     let margin = PADDING * scale;
     bounds.iter().map(|b| b.expanded(margin)).collect()
 }

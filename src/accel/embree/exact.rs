@@ -24,13 +24,12 @@
 //! (an origin some `2^30` scene sizes away) is answered by brute force.
 
 use super::{
-    context, f32_up, outward_bounds, user_geometry, CommittedScene, Lanes, Quality, UserData,
-    NO_HIT,
+    context, outward_bounds, user_geometry, CommittedScene, Lanes, Quality, UserData, NO_HIT,
 };
 use crate::accel::query::{AnyHit, ClosestHit, ObjectQuery};
 use crate::accel::{Accelerator, BruteForce, Hit};
 use crate::geometry::{bounds_of, Primitive};
-use crate::math::{Aabb, Ray, Vec3};
+use crate::math::{f32_up, Aabb, Ray, Vec3};
 use crate::stats::RayCounters;
 use embree::sys;
 use std::ops::ControlFlow;

@@ -29,7 +29,7 @@ mod native;
 pub use exact::EmbreeExact;
 pub use native::{EmbreeNative, NativeOptions, Packet};
 
-use crate::math::Aabb;
+use crate::math::{f32_down, f32_up, Aabb};
 use embree::sys;
 use std::sync::OnceLock;
 
@@ -174,26 +174,6 @@ const NO_HIT: sys::RTCHit = sys::RTCHit {
     geomID: u32::MAX,
     instID: [u32::MAX],
 };
-
-/// `x` rounded to an `f32` not above it.
-fn f32_down(x: f64) -> f32 {
-    let f = x as f32;
-    if f as f64 > x {
-        f.next_down()
-    } else {
-        f
-    }
-}
-
-/// `x` rounded to an `f32` not below it.
-fn f32_up(x: f64) -> f32 {
-    let f = x as f32;
-    if (f as f64) < x {
-        f.next_up()
-    } else {
-        f
-    }
-}
 
 /// The Embree box holding `b`: its corners rounded outward to `f32`.
 fn outward_bounds(b: &Aabb) -> sys::RTCBounds {
