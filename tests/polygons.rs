@@ -1,4 +1,4 @@
-//! The banded inside test of many-vertex polygons gives the crossing test's
+//! The banded and celled inside test of many-vertex polygons gives the crossing test's
 //! answer on SPD's gears: every gear face of `gears-4` (144 vertices,
 //! concave), at its vertices, just above and below each vertex's `v` (the
 //! lines where bands meet), on its edges' midpoints and at random points of
@@ -27,6 +27,10 @@ fn gear_faces_answer_as_the_crossing_test() {
         }
         faces += 1;
         let bands = EdgeBands::new(points).expect("a gear face has bands");
+        assert!(
+            bands.classified_share() > 0.5,
+            "most of a gear face's box is in cells known inside or outside"
+        );
         let (u0, u1) = points
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {

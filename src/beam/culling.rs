@@ -11,7 +11,9 @@
 //!   a convex polygon (the region its intersection test accepts); a ray
 //!   well inside every such plane (by a margin that bounds the inside
 //!   test's rounding, see `Silhouette::convex`) is accepted by that test, so
-//!   the plane's `t` alone answers it, the same to the bit;
+//!   the plane's `t` alone answers it, the same to the bit; a concave
+//!   polygon, or one of more than eight edges, by the planes through the
+//!   edges of an octagon around it in its plane (`bounding_octagon`);
 //! - for the regular pattern, whose rows share one `y`, the same per *row*:
 //!   the `x` span of the silhouette (a quadratic's roots for a sphere, the
 //!   half-planes' cuts for a polygon) and the span surely inside a
@@ -32,7 +34,7 @@
 use super::cells::BeamCells;
 use super::convex::{ConvexPolygon, HalfPlane, Point};
 use crate::accel::octree::Octree;
-use crate::geometry::Primitive;
+use crate::geometry::{Polygon, Primitive};
 use crate::math::{Aabb, Vec3};
 use crate::scene::Camera;
 
@@ -288,19 +290,37 @@ impl Silhouette {
                     },
                 }
             }
-            Primitive::Polygon(p) => Silhouette::convex(
-                camera,
-                &p.accepted_outline(),
-                p.plane_distance(camera.eye),
-                near,
-                size,
-                edges,
-            ),
+            Primitive::Polygon(p) => {
+                let distance = p.plane_distance(camera.eye);
+                let exact = Silhouette::convex(
+                    camera,
+                    &p.accepted_outline(),
+                    Accepted::All,
+                    distance,
+                    near,
+                    size,
+                    edges,
+                );
+                match exact {
+                    Silhouette::Unknown => Silhouette::convex(
+                        camera,
+                        &bounding_octagon(p),
+                        Accepted::Part,
+                        distance,
+                        near,
+                        size,
+                        edges,
+                    ),
+                    known => known,
+                }
+            }
             Primitive::Cone(_) => Silhouette::Unknown,
         }
     }
 
-    /// The rays through a convex outline: for each edge, the plane through
+    /// The rays through a convex outline (`accepted`: whether the
+    /// polygon's inside test accepts all of the region inside it, or only a
+    /// part, when it is a bound): for each edge, the plane through
     /// the eye and the edge, as a half-plane of screen points (the ray of
     /// `(x, y)` is `forward + right x + up y`, linear in `x` and `y`). Used
     /// when the outline is well away from the eye and every corner lies on
@@ -309,7 +329,8 @@ impl Silhouette {
     /// small an angle for their plane to be accurate are left out, which
     /// only grows the region.
     ///
-    /// A ray at least `inner` inside every plane (when none was left out)
+    /// A ray at least `inner` inside every plane (when none was left out
+    /// and the outline is the polygon's own)
     /// makes an angle of at least `mu = inner / longest` with each, so it
     /// meets the outline's plane at least `mu t >= mu near` from every edge,
     /// and at least `mu near / sqrt 3` after the inside test's projection.
@@ -321,6 +342,7 @@ impl Silhouette {
     fn convex(
         camera: &Camera,
         outline: &[Vec3],
+        accepted: Accepted,
         plane_distance: f64,
         near: f64,
         size: f64,
@@ -375,7 +397,11 @@ impl Silhouette {
             .fold(magnitude(camera.eye), |m, &v| m.max(magnitude(v)));
         let far = from_eye.iter().fold(0.0f64, |m, v| m.max(v.length()));
         let mu = 1e-9 * (coordinates + far) / plane_distance.min(near);
-        let inner = if planes.len() == n && plane_distance > 0.0 && mu < 1e-2 {
+        let inner = if accepted == Accepted::All
+            && planes.len() == n
+            && plane_distance > 0.0
+            && mu < 1e-2
+        {
             mu * longest
         } else {
             f64::INFINITY
@@ -387,6 +413,62 @@ impl Silhouette {
             inner,
         })
     }
+}
+
+/// How much of the region inside a convex outline the polygon's inside
+/// test accepts.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Accepted {
+    /// All of it: the outline is the polygon's own.
+    All,
+    /// Some of it: the outline bounds the polygon.
+    Part,
+}
+
+/// How far the bounding octagon lies outside the outline's bounds,
+/// relative to the largest coordinate: above 10^3 times the rounding of
+/// the bounds and of a point the inside test accepts (`~8 eps` of it).
+const OCTAGON_MARGIN: f64 = 1e-12;
+
+/// The points of a polygon's plane over an octagon around its projected
+/// outline: the outline's bounds along `u`, `v`, `u + v` and `u - v`, grown
+/// by [`OCTAGON_MARGIN`]. A convex region holding every point the inside
+/// test accepts, with at most [`MAX_SILHOUETTE_EDGES`] edges, for polygons
+/// whose own outline is concave or has more edges (SPD's gear faces: 144
+/// vertices); corners that coincide make edges the silhouette leaves out.
+fn bounding_octagon(polygon: &Polygon) -> Vec<Vec3> {
+    let points = polygon.projected();
+    let largest = points
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.0.abs()).max(p.1.abs()));
+    let grow = OCTAGON_MARGIN * largest;
+    let bounds = |f: fn((f64, f64)) -> f64| {
+        let (lo, hi) = points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &p| {
+                (lo.min(f(p)), hi.max(f(p)))
+            });
+        (lo - grow, hi + grow)
+    };
+    let (u0, u1) = bounds(|p| p.0);
+    let (v0, v1) = bounds(|p| p.1);
+    let (s0, s1) = bounds(|p| p.0 + p.1);
+    let (d0, d1) = bounds(|p| p.0 - p.1);
+    // Counter-clockwise from the bottom edge's right end: each corner where
+    // two neighbouring bounds meet.
+    [
+        (d1 + v0, v0),
+        (u1, u1 - d1),
+        (u1, s1 - u1),
+        (s1 - v1, v1),
+        (d0 + v1, v1),
+        (u0, u0 - d0),
+        (u0, s0 - u0),
+        (s0 - v0, v0),
+    ]
+    .into_iter()
+    .map(|p| polygon.point_over(p))
+    .collect()
 }
 
 /// A screen `x` interval `(lo, hi)`, empty when `lo > hi`.
@@ -525,14 +607,30 @@ mod tests {
     use crate::random::SplitMix64;
     use crate::scene::View;
 
-    /// Spheres, triangles, tilted squares and concave polygons around the origin.
+    /// A star of `n` vertices around `c` in the plane of `a` and `b`, at
+    /// random radii up to `size` (concave: spikes and notches alternate at
+    /// random; its silhouette is the octagon around it).
+    fn star(rng: &mut SplitMix64, c: Vec3, a: Vec3, b: Vec3, size: f64, n: usize) -> Vec<Vec3> {
+        let normal = a.cross(b).normalize();
+        let u = a.cross(normal).normalize();
+        let v = normal.cross(u);
+        (0..n)
+            .map(|i| {
+                let angle = i as f64 / n as f64 * std::f64::consts::TAU;
+                let r = size * rng.range(0.2, 1.0);
+                c + u * (r * angle.cos()) + v * (r * angle.sin())
+            })
+            .collect()
+    }
+
+    /// Spheres, triangles, tilted squares, L shapes and stars around the origin.
     fn objects(rng: &mut SplitMix64) -> Vec<Primitive> {
         let mut objects = Vec::new();
-        for i in 0..60 {
+        for i in 0..75 {
             let c = rng.in_cube(3.0);
             let (a, b) = (rng.direction(), rng.direction());
             let size = rng.range(0.05, 1.5);
-            let vertices = match i % 4 {
+            let vertices = match i % 5 {
                 0 => {
                     objects.push(Primitive::Sphere(Sphere::new(c, size * 0.5)));
                     continue;
@@ -544,6 +642,7 @@ mod tests {
                     let v = n.cross(u);
                     vec![c - u - v, c + u - v, c + u + v, c - u + v]
                 }
+                4 => star(rng, c, a, b, size, 40),
                 _ => {
                     // An L, concave at its inner corner.
                     let n = a.cross(b).normalize();
@@ -677,11 +776,16 @@ mod tests {
             let offset = Vec3::splat([0.0, 1e3, 1e5][seed as usize % 3]);
             let c = offset + rng.in_cube(0.5);
             let size = rng.range(0.01, 2.0);
-            let object = if seed % 2 == 0 {
+            let object = if seed % 3 == 0 {
                 Primitive::Sphere(Sphere::new(c, size))
             } else {
                 let (a, b) = (rng.direction(), rng.direction());
-                match Polygon::new(vec![c, c + a * size, c + b * size], None) {
+                let vertices = if seed % 3 == 1 {
+                    vec![c, c + a * size, c + b * size]
+                } else {
+                    star(&mut rng, c, a, b, size, 24)
+                };
+                match Polygon::new(vertices, None) {
                     Ok(p) => Primitive::Polygon(p),
                     Err(_) => continue,
                 }

@@ -1,24 +1,40 @@
-//! Point in polygon by bands of edges: the even–odd crossing test over only
-//! the edges that can cross, so that a many-vertex polygon (SPD's gears
-//! have 144) is tested in about as many steps as a horizontal line crosses
-//! its outline, not in as many as it has edges. This is the "bins of edges"
-//! acceleration of the crossing test (Haines, "Point in Polygon
-//! Strategies", Graphics Gems IV, 1994, the grid and trapezoid methods).
+//! Point in polygon by bands of edges and classified cells: the even–odd
+//! crossing test over only the edges that can cross, and none at all where
+//! the point's cell lies wholly inside or outside, so that a many-vertex
+//! polygon (SPD's gears have 144) is tested in a look-up or in about as
+//! many steps as a horizontal line crosses its outline, not in as many as
+//! it has edges. These are the "bins of edges" and grid accelerations of
+//! the crossing test (Haines, "Point in Polygon Strategies", Graphics Gems
+//! IV, 1994).
 //!
-//! The polygon's `v` range is cut into equal bands; each band lists the
-//! edges whose closed `v` range meets it. An edge crosses the horizontal
-//! line through the point only if exactly one endpoint lies above it
-//! ([`crosses`]): an edge whose closed range misses the point's `v` has both
-//! endpoints on one side and crosses nothing, whatever the arithmetic. The
-//! band of a point is a monotone function of `v` (a subtraction, a product
-//! and a truncation, each monotone in floating point), so every edge whose
-//! range holds the point's `v` is listed in the point's band.
+//! *Bands*: the polygon's `v` range is cut into equal bands; each band
+//! lists the edges whose closed `v` range meets it. An edge crosses the
+//! horizontal line through the point only if exactly one endpoint lies
+//! above it ([`crosses`]): an edge whose closed range misses the point's
+//! `v` has both endpoints on one side and crosses nothing, whatever the
+//! arithmetic. The band of a point is a monotone function of `v` (a
+//! subtraction, a product and a truncation, each monotone in floating
+//! point), so every edge whose range holds the point's `v` is listed in
+//! the point's band.
+//!
+//! *Cells*: a grid over the outline's box, grown by a margin `m` of
+//! [`CELL_MARGIN`] times the largest coordinate `C`; a cell no edge comes
+//! within `m` of is classified by the crossing test at its centre. A point
+//! in such a cell (or off the grid) lies at least `m` minus the rounding of
+//! its cell's index (`~eps C`) from every edge, so each edge's computed
+//! abscissa at the point's `v` (rounded by at most `4 eps C`: three
+//! correctly rounded operations on differences, one sum) falls on the same
+//! side of the point as the exact one: the test computes the exact parity,
+//! which is the same for every point of the cell (a convex region the
+//! outline does not meet), the centre's. Off the grid the parity is even
+//! (right of every edge, or left of an even number: a closed outline
+//! crosses a line an even number of times).
 //!
 //! Invariant: [`EdgeBands::contains`] is exactly (bit for bit the same
-//! decision) the crossing test over all edges, [`crosses_all`]: the same
-//! predicate on the same edges that can change the parity. Memory: at most
-//! [`REFERENCES_PER_EDGE`] edge references per edge (fewer bands when
-//! long edges would need more).
+//! decision) the crossing test over all edges, [`crosses_all`]. Memory: at
+//! most [`REFERENCES_PER_EDGE`] edge references per edge (fewer bands when
+//! long edges would need more) and [`CELLS_PER_VERTEX`] bytes of cells per
+//! vertex.
 
 /// Polygons with fewer vertices are tested edge by edge.
 pub const MIN_VERTICES: usize = 16;
@@ -63,6 +79,7 @@ pub struct EdgeBands {
     start: Vec<u32>,
     /// Edge `i` runs from vertex `i - 1` (the last for `i = 0`) to `i`.
     edges: Vec<u32>,
+    cells: CellClasses,
 }
 
 impl EdgeBands {
@@ -93,6 +110,7 @@ impl EdgeBands {
                 bands,
                 start: Vec::new(),
                 edges: Vec::new(),
+                cells: CellClasses::default(),
             };
             let references: usize = (0..n)
                 .map(|i| {
@@ -126,6 +144,7 @@ impl EdgeBands {
             }
             grid.start = count;
             grid.edges = edges;
+            grid.cells = CellClasses::new(points, &grid);
             return Some(grid);
         }
     }
@@ -140,6 +159,15 @@ impl EdgeBands {
     /// outline these bands were made of: [`crosses_all`]'s answer.
     #[inline]
     pub fn contains(&self, points: &[(f64, f64)], pu: f64, pv: f64) -> bool {
+        if let Some(inside) = self.cells.class_of(pu, pv) {
+            return inside;
+        }
+        self.band_contains(points, pu, pv)
+    }
+
+    /// [`EdgeBands::contains`] by the point's band alone.
+    #[inline]
+    fn band_contains(&self, points: &[(f64, f64)], pu: f64, pv: f64) -> bool {
         // Outside the range (or NaN) every edge has both ends on one side.
         if !(pv >= self.v_min && pv <= self.v_max) {
             return false;
@@ -158,6 +186,150 @@ impl EdgeBands {
     /// Edge references over all bands.
     pub fn references(&self) -> usize {
         self.edges.len()
+    }
+
+    /// The share of the outline's box in cells known inside or outside.
+    pub fn classified_share(&self) -> f64 {
+        let known = self.cells.class.iter().filter(|&&c| c != CROSSED).count();
+        known as f64 / self.cells.class.len().max(1) as f64
+    }
+}
+
+/// Most cells per vertex of the outline.
+pub const CELLS_PER_VERTEX: usize = 8;
+
+/// Most cells of one outline.
+const MAX_CELLS: usize = 1 << 20;
+
+/// How far (relative to the largest coordinate) an edge must stay from a
+/// cell for the cell to be classified: above 10^4 times the rounding of
+/// [`crosses`] (`4 eps` of it) and of the cells' own arithmetic.
+const CELL_MARGIN: f64 = 1e-11;
+
+const CROSSED: u8 = 0;
+const OUTSIDE: u8 = 1;
+const INSIDE: u8 = 2;
+
+/// A grid of cells over the outline's box (Haines' grid method), each
+/// crossed by the outline (within [`CELL_MARGIN`]), or not and then wholly
+/// inside or wholly outside: the crossing test's answer at the cell's centre.
+#[derive(Clone, Debug, Default)]
+struct CellClasses {
+    u_min: f64,
+    v_min: f64,
+    /// Cells per unit of `u` and of `v`.
+    u_scale: f64,
+    v_scale: f64,
+    columns: usize,
+    rows: usize,
+    /// Row by row, [`CROSSED`], [`OUTSIDE`] or [`INSIDE`].
+    class: Vec<u8>,
+}
+
+impl CellClasses {
+    fn new(points: &[(f64, f64)], bands: &EdgeBands) -> CellClasses {
+        let n = points.len();
+        let largest = points
+            .iter()
+            .fold(0.0f64, |m, p| m.max(p.0.abs()).max(p.1.abs()));
+        let margin = 2.0 * CELL_MARGIN * largest;
+        // The outline's box grown by twice the margin: off it every point
+        // is outside by the crossing test too.
+        let grown = |values: &mut dyn Iterator<Item = f64>| {
+            let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            });
+            (lo - 2.0 * margin, hi + 2.0 * margin)
+        };
+        let (u_min, u_max) = grown(&mut points.iter().map(|p| p.0));
+        let (v_min, v_max) = grown(&mut points.iter().map(|p| p.1));
+        let (width, height) = (u_max - u_min, v_max - v_min);
+        if !(width.is_finite() && width > 0.0 && height.is_finite() && height > 0.0) {
+            return CellClasses::default();
+        }
+        let cells = (CELLS_PER_VERTEX * n).min(MAX_CELLS);
+        let columns = ((cells as f64 * width / height).sqrt().round() as usize).clamp(1, cells);
+        let rows = (cells / columns).max(1);
+        let mut grid = CellClasses {
+            u_min,
+            v_min,
+            u_scale: columns as f64 / width,
+            v_scale: rows as f64 / height,
+            columns,
+            rows,
+            class: vec![OUTSIDE; columns * rows],
+        };
+        let (cell_width, cell_height) = (width / columns as f64, height / rows as f64);
+        // Every cell within the margin of an edge point is crossed: per row
+        // of cells, the part of the edge in the row's (grown) `v` range.
+        let mut prev = points[n - 1];
+        for &cur in points {
+            let (lo, hi) = if prev.1 <= cur.1 {
+                (prev, cur)
+            } else {
+                (cur, prev)
+            };
+            for row in grid.row_of(lo.1 - margin)..=grid.row_of(hi.1 + margin) {
+                let below = (v_min + row as f64 * cell_height - margin).max(lo.1);
+                let above = (v_min + (row + 1) as f64 * cell_height + margin).min(hi.1);
+                if below > above {
+                    continue;
+                }
+                let (a, b) = if hi.1 == lo.1 {
+                    (lo.0, hi.0)
+                } else {
+                    let u_at = |v: f64| lo.0 + (hi.0 - lo.0) * ((v - lo.1) / (hi.1 - lo.1));
+                    (u_at(below), u_at(above))
+                };
+                let first = grid.column_of(a.min(b) - margin);
+                let last = grid.column_of(a.max(b) + margin);
+                grid.class[row * columns + first..=row * columns + last].fill(CROSSED);
+            }
+            prev = cur;
+        }
+        for row in 0..rows {
+            let v = v_min + (row as f64 + 0.5) * cell_height;
+            for column in 0..columns {
+                let cell = &mut grid.class[row * columns + column];
+                if *cell != CROSSED {
+                    let u = u_min + (column as f64 + 0.5) * cell_width;
+                    *cell = if bands.band_contains(points, u, v) {
+                        INSIDE
+                    } else {
+                        OUTSIDE
+                    };
+                }
+            }
+        }
+        grid
+    }
+
+    /// The cell column of `u`, clamped to the grid.
+    fn column_of(&self, u: f64) -> usize {
+        (((u - self.u_min) * self.u_scale) as usize).min(self.columns - 1)
+    }
+
+    /// The cell row of `v`, clamped to the grid.
+    fn row_of(&self, v: f64) -> usize {
+        (((v - self.v_min) * self.v_scale) as usize).min(self.rows - 1)
+    }
+
+    /// Inside or outside when the point's cell is not crossed, outside off
+    /// the grid; `None` when the cell is crossed or the point is NaN (or
+    /// there is no grid).
+    #[inline]
+    fn class_of(&self, pu: f64, pv: f64) -> Option<bool> {
+        let column = (pu - self.u_min) * self.u_scale;
+        let row = (pv - self.v_min) * self.v_scale;
+        if !(column >= 0.0 && column < self.columns as f64 && row >= 0.0 && row < self.rows as f64)
+        {
+            return (self.columns > 0 && !column.is_nan() && !row.is_nan()).then_some(false);
+        }
+        match self.class[row as usize * self.columns + column as usize] {
+            INSIDE => Some(true),
+            OUTSIDE => Some(false),
+            _ => None,
+        }
     }
 }
 
@@ -207,6 +379,19 @@ mod tests {
             q.push(((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0));
             q.push((rng.unit() * 3.0 - 1.5, a.1));
             q.push((a.0, f64::from_bits(a.1.to_bits() + 1)));
+            // About the cells' margin from the edge, either side (at some
+            // 256 edges of a long outline).
+            if i % (n / 256).max(1) != 0 {
+                continue;
+            }
+            let largest = points
+                .iter()
+                .fold(0.0f64, |m, p| m.max(p.0.abs()).max(p.1.abs()));
+            for k in [-16.0, -4.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 4.0, 16.0] {
+                let d = k * CELL_MARGIN * largest;
+                let mid = ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0);
+                q.extend([(mid.0 + d, mid.1), (mid.0, mid.1 + d), (a.0 + d, a.1 - d)]);
+            }
         }
         q.extend([
             (0.0, f64::NAN),
@@ -273,5 +458,25 @@ mod tests {
             .collect();
         let q = queries(&mut rng, &steps, 2000);
         check(&steps, &q, "staircase");
+        // Far from the origin (the margin grows with the coordinates) and
+        // thin (one row or one column of cells).
+        let far: Vec<(f64, f64)> = star(&mut rng, 144)
+            .into_iter()
+            .map(|(u, v)| (u + 1e6, v - 3e5))
+            .collect();
+        let mut q = queries(&mut rng, &far, 0);
+        q.extend((0..2000).map(|_| (1e6 + rng.unit() * 3.0 - 1.5, -3e5 + rng.unit() * 3.0 - 1.5)));
+        check(&far, &q, "star far from the origin");
+        for (su, sv) in [(1.0, 1e-9), (1e-9, 1.0)] {
+            let thin: Vec<(f64, f64)> = star(&mut rng, 64)
+                .into_iter()
+                .map(|(u, v)| (u * su, v * sv))
+                .collect();
+            let mut q = queries(&mut rng, &thin, 0);
+            q.extend(
+                (0..2000).map(|_| ((rng.unit() * 3.0 - 1.5) * su, (rng.unit() * 3.0 - 1.5) * sv)),
+            );
+            check(&thin, &q, "thin star");
+        }
     }
 }

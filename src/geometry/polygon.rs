@@ -6,9 +6,9 @@
 //! Polygon Strategies", Graphics Gems IV, 1994). The crossing rule is right for
 //! concave polygons, which the SPD gears contain; a triangle fan would not be.
 //! A point exactly on an edge or a vertex is inside or not by the rule's own
-//! arithmetic ([`edge_bands::crosses`]). Polygons of many vertices test only
-//! the edges of the point's band ([`edge_bands`]), which is the same decision
-//! bit for bit, so every method (brute force too) gets the same answer.
+//! arithmetic ([`edge_bands::crosses`]). Polygons of many vertices look the point's
+//! cell up, or test only the edges of its band ([`edge_bands`]), which is
+//! the same decision bit for bit, so every method (brute force too) gets the same answer.
 //!
 //! Patches (`pp`) carry one normal per vertex. For shading the polygon is
 //! split by ear clipping (Meisters 1975) and the normal interpolated with
@@ -34,7 +34,7 @@ pub struct Polygon {
     /// Ear-clipping triangulation (indices into `vertices`), only for patches.
     triangles: Vec<[usize; 3]>,
     /// The edges by bands of `v`, for polygons of many vertices.
-    bands: Option<EdgeBands>,
+    bands: Option<Box<EdgeBands>>,
 }
 
 /// Why a polygon could not be built.
@@ -98,7 +98,7 @@ impl Polygon {
             Vec::new()
         };
         Ok(Polygon {
-            bands: EdgeBands::new(&projected),
+            bands: EdgeBands::new(&projected).map(Box::new),
             plane_offset: normal.dot(vertices[0]),
             vertices,
             projected,
@@ -181,20 +181,19 @@ impl Polygon {
     /// of the polygon's plane over its projected vertices (the vertices
     /// themselves when the polygon is planar).
     pub fn accepted_outline(&self) -> Vec<Vec3> {
+        self.projected.iter().map(|&p| self.point_over(p)).collect()
+    }
+
+    /// The point of the polygon's plane over `(u, v)` of the plane the
+    /// inside test works in.
+    pub fn point_over(&self, (u, v): (f64, f64)) -> Vec3 {
         let drop = (self.u_axis + 2) % 3;
-        self.projected
-            .iter()
-            .map(|&(u, v)| {
-                let w = (self.plane_offset
-                    - self.normal[self.u_axis] * u
-                    - self.normal[self.v_axis] * v)
-                    / self.normal[drop];
-                Vec3::ZERO
-                    .with_axis(self.u_axis, u)
-                    .with_axis(self.v_axis, v)
-                    .with_axis(drop, w)
-            })
-            .collect()
+        let w = (self.plane_offset - self.normal[self.u_axis] * u - self.normal[self.v_axis] * v)
+            / self.normal[drop];
+        Vec3::ZERO
+            .with_axis(self.u_axis, u)
+            .with_axis(self.v_axis, v)
+            .with_axis(drop, w)
     }
 
     pub fn normal_at(&self, point: Vec3) -> Vec3 {
