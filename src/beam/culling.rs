@@ -34,7 +34,7 @@
 use super::cells::BeamCells;
 use super::convex::{ConvexPolygon, HalfPlane, Point};
 use crate::accel::octree::Octree;
-use crate::geometry::{Polygon, Primitive};
+use crate::geometry::{Cone, Polygon, Primitive};
 use crate::math::{Aabb, Vec3};
 use crate::scene::Camera;
 
@@ -314,7 +314,21 @@ impl Silhouette {
                     known => known,
                 }
             }
-            Primitive::Cone(_) => Silhouette::Unknown,
+            Primitive::Cone(c) => {
+                let outline = bounding_frustum_outline(camera, c, margin);
+                match outline {
+                    Some(outline) => Silhouette::convex(
+                        camera,
+                        &outline,
+                        Accepted::Part,
+                        near,
+                        near,
+                        size,
+                        edges,
+                    ),
+                    None => Silhouette::Unknown,
+                }
+            }
         }
     }
 
@@ -471,6 +485,60 @@ fn bounding_octagon(polygon: &Polygon) -> Vec<Vec3> {
     .collect()
 }
 
+/// The corners, in screen order, of the outline of a cone's bounding
+/// frustum seen from the eye: the squares around its end circles (radii
+/// grown by the octree's `margin` and 10^-9 of the cone's distance, which
+/// also moves each square that far past its end along the axis), whose
+/// convex hull holds the cone; of the eight corners, those on the hull of
+/// their screen points, counter-clockwise. `None` when a corner does not
+/// lie in front of the eye.
+fn bounding_frustum_outline(camera: &Camera, cone: &Cone, margin: f64) -> Option<Vec<Vec3>> {
+    let (base, apex) = (cone.base(), cone.apex());
+    let axis = (apex - base).normalize();
+    // Any two unit vectors perpendicular to the axis and to each other.
+    let helper = if axis.x.abs() < 0.6 {
+        Vec3::new(1.0, 0.0, 0.0)
+    } else {
+        Vec3::new(0.0, 1.0, 0.0)
+    };
+    let u = axis.cross(helper).normalize();
+    let v = axis.cross(u);
+    let distance = ((base + apex) * 0.5 - camera.eye).length();
+    let grow = margin + 1e-9 * distance;
+    let mut corners = Vec::with_capacity(8);
+    for (centre, radius, outwards) in [
+        (base, cone.base_radius(), -1.0),
+        (apex, cone.apex_radius(), 1.0),
+    ] {
+        let centre = centre + axis * (outwards * grow);
+        let r = radius + grow;
+        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let corner = centre + u * (a * r) + v * (b * r);
+            corners.push((camera.project_direction(corner - camera.eye)?, corner));
+        }
+    }
+    // Andrew's monotone chain, collinear points dropped.
+    corners.sort_by(|p, q| p.0 .0.total_cmp(&q.0 .0).then(p.0 .1.total_cmp(&q.0 .1)));
+    let turns_left = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0) > 0.0
+    };
+    let mut hull: Vec<((f64, f64), Vec3)> = Vec::with_capacity(16);
+    for backwards in [false, true] {
+        let start = hull.len();
+        for i in 0..corners.len() {
+            let point = corners[if backwards { corners.len() - 1 - i } else { i }];
+            while hull.len() >= start + 2
+                && !turns_left(hull[hull.len() - 2].0, hull[hull.len() - 1].0, point.0)
+            {
+                hull.pop();
+            }
+            hull.push(point);
+        }
+        hull.pop();
+    }
+    Some(hull.into_iter().map(|(_, corner)| corner).collect())
+}
+
 /// A screen `x` interval `(lo, hi)`, empty when `lo > hi`.
 pub type Span = (f64, f64);
 
@@ -623,16 +691,36 @@ mod tests {
             .collect()
     }
 
-    /// Spheres, triangles, tilted squares, L shapes and stars around the origin.
+    /// A cone, cylinder or pointed cone of length up to `2 size` through
+    /// `c`, in a random direction (`None` if degenerate).
+    fn random_cone(rng: &mut SplitMix64, c: Vec3, size: f64) -> Option<Primitive> {
+        let half = rng.direction() * (size * rng.range(0.1, 1.0));
+        let base_radius = size * rng.range(0.02, 0.5);
+        let apex_radius = match rng.below(3) {
+            0 => base_radius,
+            1 => 0.0,
+            _ => size * rng.range(0.02, 0.5),
+        };
+        Cone::new(c - half, base_radius, c + half, apex_radius)
+            .ok()
+            .map(Primitive::Cone)
+    }
+
+    /// Spheres, triangles, tilted squares, L shapes, stars and cones around
+    /// the origin.
     fn objects(rng: &mut SplitMix64) -> Vec<Primitive> {
         let mut objects = Vec::new();
-        for i in 0..75 {
+        for i in 0..90 {
             let c = rng.in_cube(3.0);
             let (a, b) = (rng.direction(), rng.direction());
             let size = rng.range(0.05, 1.5);
-            let vertices = match i % 5 {
+            let vertices = match i % 6 {
                 0 => {
                     objects.push(Primitive::Sphere(Sphere::new(c, size * 0.5)));
+                    continue;
+                }
+                5 => {
+                    objects.extend(random_cone(rng, c, size));
                     continue;
                 }
                 1 => vec![c, c + a * size, c + b * size],
@@ -776,11 +864,16 @@ mod tests {
             let offset = Vec3::splat([0.0, 1e3, 1e5][seed as usize % 3]);
             let c = offset + rng.in_cube(0.5);
             let size = rng.range(0.01, 2.0);
-            let object = if seed % 3 == 0 {
+            let object = if seed % 4 == 0 {
                 Primitive::Sphere(Sphere::new(c, size))
+            } else if seed % 4 == 3 {
+                match random_cone(&mut rng, c, size) {
+                    Some(cone) => cone,
+                    None => continue,
+                }
             } else {
                 let (a, b) = (rng.direction(), rng.direction());
-                let vertices = if seed % 3 == 1 {
+                let vertices = if seed % 4 == 1 {
                     vec![c, c + a * size, c + b * size]
                 } else {
                     star(&mut rng, c, a, b, size, 24)

@@ -1,7 +1,9 @@
 //! A beam's visit to an occupied cell: the cell's objects, nearest first,
 //! each tested only by the beam's samples that its screen rectangle and
 //! silhouette may hold ([`super::culling`]) and whose best hit is not
-//! already nearer than its box nor on the object itself.
+//! already nearer than its box nor on the object itself, and of those only
+//! the samples whose own ray enters the object's (grown) box no later than
+//! its best hit (Kay & Kajiya's slab test).
 //!
 //! Invariants: every hit recorded is a real hit of the sample's own ray,
 //! merged by the min-`t` rule (ties to the lower index); a sample leaves the
@@ -33,12 +35,13 @@ struct Visit {
     id: u32,
 }
 
-/// One of the visited cell's objects: its index, shape and the distance of
-/// its box from the eye.
+/// One of the visited cell's objects: its index, shape, the distance of
+/// its box from the eye, and the box grown for slab tests of its rays.
 struct Candidate<'a> {
     index: u32,
     object: &'a Primitive,
     near: f64,
+    slab_box: Aabb,
 }
 
 impl TileTrace<'_> {
@@ -91,6 +94,7 @@ impl TileTrace<'_> {
             id: beam.id,
         };
         let regular = self.grid.jitter_seed.is_none();
+        let eye = self.grid.camera.eye;
         let width = self.lattice.tile.width();
         let eps = self.eps;
         for &o in tracer.cells.objects_in(&view.by_distance, cell) {
@@ -115,6 +119,7 @@ impl TileTrace<'_> {
                 index: o,
                 object: &tracer.objects[o as usize],
                 near: view.near[o as usize],
+                slab_box: slab_box(&tree.object_bounds[o as usize], eye, tree.margin),
             };
             let Some((first, last)) = pending.held_rows_in(rows) else {
                 continue;
@@ -201,16 +206,27 @@ impl TileTrace<'_> {
             if coverage == Coverage::Outside {
                 return true;
             }
-            self.stats.primary.intersection_tests += 1;
-            self.charge(s, 1, visit.id);
             let hit_t = if coverage == Coverage::Inside {
+                self.stats.primary.intersection_tests += 1;
+                self.charge(s, 1, visit.id);
                 candidate.object.intersect_inside_outline(
                     self.grid.camera.eye,
                     self.state.directions[s],
                     Camera::PRIMARY_RANGE,
                 )
             } else {
-                candidate.object.intersect(&self.ray(s))
+                // The ray's own interval in the object's box, up to its
+                // best hit (ties included).
+                let ray = self.ray(s);
+                self.stats.primary.box_tests += 1;
+                let (enter, exit) = candidate.slab_box.slab_unclipped(&ray);
+                let best = self.best[s].map_or(f64::INFINITY, |hit| hit.t);
+                if !(enter <= exit && exit >= 0.0 && enter <= best) {
+                    return true;
+                }
+                self.stats.primary.intersection_tests += 1;
+                self.charge(s, 1, visit.id);
+                candidate.object.intersect(&ray)
             };
             let Some(t) = hit_t else {
                 return true;
@@ -229,4 +245,12 @@ impl TileTrace<'_> {
         }
         true
     }
+}
+
+/// An object's box (already grown by the octree's `margin`) grown further
+/// by `margin` and 10^-9 of the largest coordinate of it and the `eye`: far
+/// above the rounding of a slab test and of a hit point, so that the slab
+/// interval of a ray holds the `t` of each of its hits on the object.
+fn slab_box(bounds: &Aabb, eye: crate::math::Vec3, margin: f64) -> Aabb {
+    bounds.expanded(margin + 1e-9 * bounds.magnitude().max(eye.abs().max_component()))
 }
