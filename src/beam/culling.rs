@@ -50,6 +50,13 @@ pub struct CameraView {
     /// The cells' objects, each cell's nearest first (a table for
     /// [`BeamCells::objects_in`]).
     pub by_distance: Vec<u32>,
+    /// Each object's place in the order of `near`, ties by index: the
+    /// order of every cell's list in `by_distance`.
+    pub rank: Vec<u32>,
+    /// The screen rectangle of every octree node's box grown by the
+    /// octree's margin: a ray through a point outside it does not pass
+    /// through the node.
+    pub node_rectangles: Vec<ScreenRectangle>,
 }
 
 impl CameraView {
@@ -65,6 +72,21 @@ impl CameraView {
             .map(|b| (b.distance_to(camera.eye) - tree.margin).max(0.0))
             .collect();
         let by_distance = cells.sorted_by(&near);
+        let mut order: Vec<u32> = (0..near.len() as u32).collect();
+        order.sort_by(|&a, &b| {
+            near[a as usize]
+                .total_cmp(&near[b as usize])
+                .then(a.cmp(&b))
+        });
+        let mut rank = vec![0; near.len()];
+        for (place, &o) in order.iter().enumerate() {
+            rank[o as usize] = place as u32;
+        }
+        let node_rectangles = tree
+            .nodes
+            .iter()
+            .map(|node| screen_rectangle(camera, &node.bounds.expanded(tree.margin)))
+            .collect();
         let mut edges = Vec::new();
         let size = tree.root().bounds.diagonal();
         let silhouettes: Vec<Silhouette> = objects
@@ -117,6 +139,8 @@ impl CameraView {
             edges,
             near,
             by_distance,
+            rank,
+            node_rectangles,
         }
     }
 
@@ -197,6 +221,8 @@ impl CameraView {
             + self.edges.len() * size_of::<HalfPlane>()
             + self.near.len() * size_of::<f64>()
             + self.by_distance.len() * size_of::<u32>()
+            + self.rank.len() * size_of::<u32>()
+            + self.node_rectangles.len() * size_of::<ScreenRectangle>()
     }
 
     /// Whether this view was made for `camera` (the same to the bit).
@@ -630,6 +656,15 @@ impl ScreenRectangle {
     #[inline]
     pub fn contains(&self, p: Point) -> bool {
         self.min.0 <= p.0 && p.0 <= self.max.0 && self.min.1 <= p.1 && p.1 <= self.max.1
+    }
+
+    /// Whether it meets the rectangle from `lo` to `hi` grown by `eps`.
+    #[inline]
+    pub fn meets(&self, lo: Point, hi: Point, eps: f64) -> bool {
+        !(self.max.0 < lo.0 - eps
+            || self.min.0 > hi.0 + eps
+            || self.max.1 < lo.1 - eps
+            || self.min.1 > hi.1 + eps)
     }
 }
 

@@ -47,8 +47,9 @@ pub struct BeamOptions {
     pub threshold: usize,
     /// Beams travel through the largest octree nodes holding at most this
     /// many distinct objects (or leaves); see [`super::cells`]. Default
-    /// 2048, chosen by instruction counts over the same scenes at 640x480
-    /// and at 320x200 with 16 spp for 64, 512, 2048 and 8192.
+    /// 8192, chosen by instruction counts of primary visibility at 640x512
+    /// over every SPD scene, balls-5, teapot-24 and paper-cluster for 512,
+    /// 2048, 8192 and 32768 (`docs/design/defaults.md`).
     pub cell_objects: usize,
     /// A beam whose section is smaller than this many sample cells masks its samples.
     pub mask_below_cells: f64,
@@ -60,7 +61,7 @@ impl Default for BeamOptions {
             octree: OctreeOptions::default(),
             neighbours: BeamNeighbours::Links,
             threshold: 32,
-            cell_objects: 2048,
+            cell_objects: 8192,
             mask_below_cells: 16.0,
         }
     }

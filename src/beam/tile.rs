@@ -62,6 +62,14 @@ pub(super) struct TileState {
     pub pending: SampleMask,
     /// Beams still to trace.
     pub stack: Vec<Beam>,
+    /// The objects a visit takes from the leaves below its cell, and room
+    /// for the walk there ([`TileTrace::objects_below`]).
+    pub below: Vec<u32>,
+    pub walk: Vec<NodeId>,
+    /// Per object, the last walk that took it (the thread's walks are
+    /// numbered by `walks`, never reset, so this needs no clearing).
+    pub taken: Vec<u32>,
+    pub walks: u32,
     /// Visits to occupied cells so far.
     pub visits: u32,
     /// Identifier of the last beam created.

@@ -12,6 +12,7 @@
 //! lies inside the cell, so before the ray leaves it. A sample that another
 //! visit already tested against this cell is not tested again.
 
+use super::convex::Point;
 use super::culling::Coverage;
 use super::footprint::can_exit_through;
 use super::mask::SampleMask;
@@ -97,7 +98,14 @@ impl TileTrace<'_> {
         let eye = self.grid.camera.eye;
         let width = self.lattice.tile.width();
         let eps = self.eps;
-        for &o in tracer.cells.objects_in(&view.by_distance, cell) {
+        let mut below = std::mem::take(&mut self.state.below);
+        let objects = if tracer.cells.objects(cell).len() > WALK_ABOVE {
+            self.objects_below(cell, lo, hi, &mut below);
+            &below[..]
+        } else {
+            tracer.cells.objects_in(&view.by_distance, cell)
+        };
+        for &o in objects {
             if pending_count == 0 {
                 break;
             }
@@ -160,8 +168,53 @@ impl TileTrace<'_> {
             }
         }
         self.state.pending = pending;
+        self.state.below = below;
         stop_timer(timer, &mut self.stats.beam.intersection_nanos);
         mask
+    }
+
+    /// Into `objects`, nearest first (the order of the cell's own list),
+    /// once each: the objects of the leaves below `cell` whose screen
+    /// rectangles meet the samples' rectangle from `lo` to `hi`. Every hit
+    /// of a sample's ray inside the cell lies in a leaf the ray passes
+    /// through, which holds the object (the octree's margins), and whose
+    /// rectangle holds the sample; a hit outside the cell is found in the
+    /// cell that holds it, which the ray reaches first.
+    fn objects_below(&mut self, cell: NodeId, lo: Point, hi: Point, objects: &mut Vec<u32>) {
+        let (tree, view, eps) = (self.tracer.tree(), self.view, self.eps);
+        let state = &mut *self.state;
+        let count = tree.object_bounds.len();
+        if state.taken.len() < count {
+            state.taken.resize(count, 0);
+        }
+        state.walks = state.walks.wrapping_add(1);
+        if state.walks == 0 {
+            state.taken.fill(0);
+            state.walks = 1;
+        }
+        let walk = state.walks;
+        objects.clear();
+        state.walk.clear();
+        state.walk.push(cell);
+        while let Some(id) = state.walk.pop() {
+            self.stats.primary.node_visits += 1;
+            if !view.node_rectangles[id as usize].meets(lo, hi, eps) {
+                continue;
+            }
+            let node = tree.node(id);
+            if node.is_leaf() {
+                for &o in tree.objects(id) {
+                    let taken = &mut state.taken[o as usize];
+                    if *taken != walk {
+                        *taken = walk;
+                        objects.push(o);
+                    }
+                }
+            } else {
+                state.walk.extend((0..8).map(|octant| node.child(octant)));
+            }
+        }
+        objects.sort_unstable_by_key(|&o| view.rank[o as usize]);
     }
 
     /// Sample `s`, of tile row `row`, against the visited cell's object
@@ -246,6 +299,11 @@ impl TileTrace<'_> {
         true
     }
 }
+
+/// Cells of more objects than this take them from the leaves the samples
+/// can reach ([`TileTrace::objects_below`]); smaller ones go through their
+/// whole list.
+const WALK_ABOVE: usize = 64;
 
 /// An object's box (already grown by the octree's `margin`) grown further
 /// by `margin` and 10^-9 of the largest coordinate of it and the `eye`: far

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The beam tracer on every scene: primary visibility alone, one thread, of
+# the default method (beams, beam+bvh-wide) against the ray-by-ray
+# accelerators octree-links, bvh-sah and bvh-wide and Embree's own
+# (embree-native, packets of 8), side by side in one run: the eight SPD
+# scenes of scenes/, the larger balls-5, teapot-12 and teapot-24, and both
+# paper scenes, at 640x480 and 1280x1024 with 1 spp (medians of 3), then at
+# 1280x1024 with 16 spp the default against bvh-wide, the fastest
+# ray-by-ray method (one run each). Writes docs/bench/beam-all/. Build with
+# the `embree` feature (Debian's libembree-dev). About half an hour on two
+# cores.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+cargo build --release --features embree
+out=docs/bench/beam-all
+scenes=balls-4,gears-4,lattice-12,mount-6,rings-7,teapot-6,tetra-6,tree-11
+scenes=$scenes,balls-5,teapot-12,teapot-24,paper-random,paper-cluster
+./target/release/octobeam bench --primary-only --scenes "$scenes" \
+    --methods beam+bvh-wide,octree-links,bvh-sah,bvh-wide,embree-native \
+    --resolutions 640x480,1280x1024 --spp 1 --threads 1 --repeats 3 --quiet \
+    --out "$out/spp1" "$@"
+./target/release/octobeam bench --primary-only --scenes "$scenes" \
+    --methods beam+bvh-wide,bvh-wide --resolutions 1280x1024 --spp 16 \
+    --threads 1 --repeats 1 --quiet --out "$out/spp16" "$@"
