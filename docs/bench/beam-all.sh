@@ -22,3 +22,4 @@ scenes=$scenes,balls-5,teapot-12,teapot-24,paper-random,paper-cluster
 ./target/release/octobeam bench --primary-only --scenes "$scenes" \
     --methods beam+bvh-wide,bvh-wide --resolutions 1280x1024 --spp 16 \
     --threads 1 --repeats 1 --quiet --out "$out/spp16" "$@"
+python3 docs/bench/beam-all-summary.py "$out"

@@ -10,13 +10,17 @@
 # threads, seconds.secondary_rays_summed_over_threads); those timers slow
 # both configurations by the same few tens of nanoseconds a ray.
 # Writes docs/bench/whole-renders/results.jsonl and report.md. About twenty
-# minutes on two cores.
+# minutes on two cores. SCENES, SETTINGS ("WIDTH HEIGHT SPP" per line) and
+# OUT narrow the run, e.g. SCENES="balls-4 teapot-6 gears-4"
+# SETTINGS=$'1280 1024 1\n1280 1024 4' OUT=docs/bench/whole-renders-targets.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 # shellcheck source=docs/bench/stats-line.sh
 source docs/bench/stats-line.sh
 cargo build --release
-out=docs/bench/whole-renders
+out=${OUT:-docs/bench/whole-renders}
+scenes=${SCENES:-balls-4 teapot-6 gears-4 mount-6 rings-7 tetra-6 paper-random paper-cluster}
+settings=${SETTINGS:-$'640 480 1\n640 480 4\n1280 1024 1\n1280 1024 4'}
 mkdir -p "$out"
 results=$out/results.jsonl.tmp
 : > "$results"
@@ -24,17 +28,16 @@ declare -A configs=(
     [baseline]="--primary rays --accel bvh-sah --shadows rays"
     [default]=""
 )
-for scene in balls-4 teapot-6 gears-4 mount-6 rings-7 tetra-6 paper-random paper-cluster; do
-    for setting in "640 480 1" "640 480 4" "1280 1024 1" "1280 1024 4"; do
-        read -r width height spp <<< "$setting"
+for scene in $scenes; do
+    while read -r width height spp; do
         for repeat in 1 2 3; do
             for config in baseline default; do
                 # shellcheck disable=SC2086
                 stats_line "{\"config\": \"$config\"}" "$scene" --width "$width" \
-                    --height "$height" --spp "$spp" ${configs[$config]} >> "$results"
+                    --height "$height" --spp "$spp" ${configs[$config]} < /dev/null >> "$results"
             done
         done
-    done
+    done <<< "$settings"
 done
 mv "$results" "$out/results.jsonl"
 python3 - "$out" <<'PY'

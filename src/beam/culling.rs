@@ -102,6 +102,9 @@ impl CameraView {
         );
         let screen = ConvexPolygon::rectangle(lo.0, lo.1, hi.0, hi.1);
         let grow = slack(lo, hi);
+        // Cutting a rectangle of a few pixels gains no rows worth the cut.
+        let pixel = camera.lattice_point(1.0, 0.0, 1).0 - camera.lattice_point(0.0, 0.0, 1).0;
+        let small = CUT_ABOVE_PIXELS * pixel;
         let rectangles = tree
             .object_bounds
             .iter()
@@ -111,6 +114,11 @@ impl CameraView {
                 let Silhouette::Convex(convex) = silhouette else {
                     return rectangle;
                 };
+                if rectangle.max.0 - rectangle.min.0 <= small
+                    && rectangle.max.1 - rectangle.min.1 <= small
+                {
+                    return rectangle;
+                }
                 let grown = convex.edges(&edges).iter().map(|e| HalfPlane {
                     c: e.c + convex.eps,
                     ..*e
@@ -282,6 +290,11 @@ impl ConvexSilhouette {
     }
 }
 
+/// Rectangles of at most this many pixels a side are not cut to their
+/// silhouettes (the cut is optional: it only tightens a conservative
+/// rectangle).
+const CUT_ABOVE_PIXELS: f64 = 8.0;
+
 /// Room for the half-planes of a convex silhouette.
 const MAX_SILHOUETTE_EDGES: usize = 8;
 
@@ -318,9 +331,21 @@ impl Silhouette {
             }
             Primitive::Polygon(p) => {
                 let distance = p.plane_distance(camera.eye);
+                // The outline the inside test accepts (the plane's points
+                // over the projected vertices), when it has few enough corners.
+                let projected = p.projected();
+                let mut outline = [Vec3::ZERO; MAX_SILHOUETTE_EDGES];
+                let corners = projected.len().min(MAX_SILHOUETTE_EDGES);
+                for (corner, &q) in outline.iter_mut().zip(projected) {
+                    *corner = p.point_over(q);
+                }
                 let exact = Silhouette::convex(
                     camera,
-                    &p.accepted_outline(),
+                    if projected.len() <= MAX_SILHOUETTE_EDGES {
+                        &outline[..corners]
+                    } else {
+                        &[]
+                    },
                     Accepted::All,
                     distance,
                     near,
@@ -389,12 +414,17 @@ impl Silhouette {
         edges: &mut Vec<HalfPlane>,
     ) -> Silhouette {
         let n = outline.len();
-        if n < 3 || near <= 1e-6 * size {
+        if !(3..=MAX_SILHOUETTE_EDGES).contains(&n) || near <= 1e-6 * size {
             return Silhouette::Unknown;
         }
-        let from_eye: Vec<Vec3> = outline.iter().map(|&v| v - camera.eye).collect();
+        let mut from_eye = [Vec3::ZERO; MAX_SILHOUETTE_EDGES];
+        for (v, &corner) in from_eye.iter_mut().zip(outline) {
+            *v = corner - camera.eye;
+        }
+        let from_eye = &from_eye[..n];
         let centroid = from_eye.iter().fold(Vec3::ZERO, |acc, &v| acc + v) * (1.0 / n as f64);
-        let mut planes = Vec::with_capacity(n);
+        let mut planes = [Vec3::ZERO; MAX_SILHOUETTE_EDGES];
+        let mut count = 0;
         let mut side = 0.0;
         for i in 0..n {
             let (a, b) = (from_eye[i], from_eye[(i + 1) % n]);
@@ -411,14 +441,16 @@ impl Silhouette {
             if centre_side * side <= 1e-9 * centroid.length() {
                 return Silhouette::Unknown;
             }
-            planes.push(normal * side);
+            planes[count] = normal * side;
+            count += 1;
         }
+        let planes = &planes[..count];
         let holds_corners = planes.iter().all(|normal| {
             from_eye
                 .iter()
                 .all(|&v| normal.dot(v) >= -1e-12 * v.length())
         });
-        if planes.is_empty() || !holds_corners || planes.len() > MAX_SILHOUETTE_EDGES {
+        if planes.is_empty() || !holds_corners {
             return Silhouette::Unknown;
         }
         let first = edges.len() as u32;

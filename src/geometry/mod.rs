@@ -40,7 +40,8 @@ impl Primitive {
 
     /// [`Primitive::intersect`] for the ray from `origin` along the unit
     /// vector `dir`, `t` in `range`, known to pass well inside the outline
-    /// of a polygon (as [`Polygon::accepted_outline`] gives it, so that its
+    /// of a polygon (its plane's points over its projected vertices,
+    /// [`Polygon::point_over`], so that its
     /// inside test would accept): the plane's `t` alone, the same to the
     /// bit. Other shapes take the whole test.
     #[inline]

@@ -177,15 +177,10 @@ impl Polygon {
         self.bounds
     }
 
-    /// The corners of the region [`Polygon::intersect`] accepts: the points
-    /// of the polygon's plane over its projected vertices (the vertices
-    /// themselves when the polygon is planar).
-    pub fn accepted_outline(&self) -> Vec<Vec3> {
-        self.projected.iter().map(|&p| self.point_over(p)).collect()
-    }
-
     /// The point of the polygon's plane over `(u, v)` of the plane the
-    /// inside test works in.
+    /// inside test works in. Over the projected vertices these are the
+    /// corners of the region [`Polygon::intersect`] accepts (the vertices
+    /// themselves when the polygon is planar).
     pub fn point_over(&self, (u, v): (f64, f64)) -> Vec3 {
         let drop = (self.u_axis + 2) % 3;
         let w = (self.plane_offset - self.normal[self.u_axis] * u - self.normal[self.v_axis] * v)
