@@ -106,22 +106,33 @@ impl BeamCells {
     }
 
     /// The objects of cell `cell` in `table`: the cells' own lists, or a
-    /// copy from [`BeamCells::sorted_by`].
+    /// copy from [`BeamCells::sorted_by_rank`].
     #[inline]
     pub fn objects_in<'t>(&self, table: &'t [u32], cell: NodeId) -> &'t [u32] {
         let (from, to) = self.ranges[cell as usize];
         &table[from as usize..to as usize]
     }
 
-    /// The cells' lists, each sorted by `key[object]`, then by object.
-    pub fn sorted_by(&self, key: &[f64]) -> Vec<u32> {
+    /// The cells' lists, each sorted by `rank[object]` (distinct ranks,
+    /// as [`rank_by`] gives them).
+    pub fn sorted_by_rank(&self, rank: &[u32]) -> Vec<u32> {
         let mut table = self.objects.clone();
         for &(from, to) in self.ranges.iter().filter(|r| r.0 < r.1) {
-            table[from as usize..to as usize]
-                .sort_by(|&a, &b| key[a as usize].total_cmp(&key[b as usize]).then(a.cmp(&b)));
+            table[from as usize..to as usize].sort_unstable_by_key(|&o| rank[o as usize]);
         }
         table
     }
+}
+
+/// Each object's place in the order of `key[object]`, ties by object.
+pub fn rank_by(key: &[f64]) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..key.len() as u32).collect();
+    order.sort_by(|&a, &b| key[a as usize].total_cmp(&key[b as usize]).then(a.cmp(&b)));
+    let mut rank = vec![0; key.len()];
+    for (place, &o) in order.iter().enumerate() {
+        rank[o as usize] = place as u32;
+    }
+    rank
 }
 
 #[cfg(test)]
@@ -207,7 +218,7 @@ mod tests {
         assert_eq!(previous, 1, "everything fits: the root is the one cell");
         let cells = BeamCells::new(&tree, 32);
         let key: Vec<f64> = (0..300).map(|o| ((o * 37) % 11) as f64).collect();
-        let table = cells.sorted_by(&key);
+        let table = cells.sorted_by_rank(&rank_by(&key));
         for id in (0..tree.nodes.len() as NodeId).filter(|&id| cells.is_cell(id)) {
             let mut expected = cells.objects(id).to_vec();
             expected.sort_by_key(|&o| (((o * 37) % 11), o));

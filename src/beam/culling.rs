@@ -31,9 +31,10 @@
 //! which tests are skipped, never a sample's first hit (ties are broken by
 //! object index whatever the order).
 
-use super::cells::BeamCells;
+use super::cells::{rank_by, BeamCells};
 use super::convex::{ConvexPolygon, HalfPlane, Point};
 use crate::accel::octree::Octree;
+use crate::geometry::edge_bands::largest_coordinate;
 use crate::geometry::{Cone, Polygon, Primitive};
 use crate::math::{Aabb, Vec3};
 use crate::scene::Camera;
@@ -71,17 +72,8 @@ impl CameraView {
             .iter()
             .map(|b| (b.distance_to(camera.eye) - tree.margin).max(0.0))
             .collect();
-        let by_distance = cells.sorted_by(&near);
-        let mut order: Vec<u32> = (0..near.len() as u32).collect();
-        order.sort_by(|&a, &b| {
-            near[a as usize]
-                .total_cmp(&near[b as usize])
-                .then(a.cmp(&b))
-        });
-        let mut rank = vec![0; near.len()];
-        for (place, &o) in order.iter().enumerate() {
-            rank[o as usize] = place as u32;
-        }
+        let rank = rank_by(&near);
+        let by_distance = cells.sorted_by_rank(&rank);
         let node_rectangles = tree
             .nodes
             .iter()
@@ -334,24 +326,23 @@ impl Silhouette {
                 // The outline the inside test accepts (the plane's points
                 // over the projected vertices), when it has few enough corners.
                 let projected = p.projected();
-                let mut outline = [Vec3::ZERO; MAX_SILHOUETTE_EDGES];
-                let corners = projected.len().min(MAX_SILHOUETTE_EDGES);
-                for (corner, &q) in outline.iter_mut().zip(projected) {
-                    *corner = p.point_over(q);
-                }
-                let exact = Silhouette::convex(
-                    camera,
-                    if projected.len() <= MAX_SILHOUETTE_EDGES {
-                        &outline[..corners]
-                    } else {
-                        &[]
-                    },
-                    Accepted::All,
-                    distance,
-                    near,
-                    size,
-                    edges,
-                );
+                let exact = if projected.len() <= MAX_SILHOUETTE_EDGES {
+                    let mut outline = [Vec3::ZERO; MAX_SILHOUETTE_EDGES];
+                    for (corner, &q) in outline.iter_mut().zip(projected) {
+                        *corner = p.point_over(q);
+                    }
+                    Silhouette::convex(
+                        camera,
+                        &outline[..projected.len()],
+                        Accepted::All,
+                        distance,
+                        near,
+                        size,
+                        edges,
+                    )
+                } else {
+                    Silhouette::Unknown
+                };
                 match exact {
                     Silhouette::Unknown => Silhouette::convex(
                         camera,
@@ -510,10 +501,7 @@ const OCTAGON_MARGIN: f64 = 1e-12;
 /// vertices); corners that coincide make edges the silhouette leaves out.
 fn bounding_octagon(polygon: &Polygon) -> Vec<Vec3> {
     let points = polygon.projected();
-    let largest = points
-        .iter()
-        .fold(0.0f64, |m, p| m.max(p.0.abs()).max(p.1.abs()));
-    let grow = OCTAGON_MARGIN * largest;
+    let grow = OCTAGON_MARGIN * largest_coordinate(points);
     let bounds = |f: fn((f64, f64)) -> f64| {
         let (lo, hi) = points
             .iter()
@@ -654,7 +642,6 @@ fn sphere_row(camera: &Camera, centre: Vec3, threshold: f64, y: f64) -> Span {
     ((-b + root) / a - grow, (-b - root) / a + grow)
 }
 
-/// Euclidean distance from `p` to the box (0 inside).
 /// `(min, max)` corners of the bounding box of some points.
 fn bounding_box(points: impl Iterator<Item = Point>) -> (Point, Point) {
     points.fold(

@@ -67,6 +67,14 @@ pub fn crosses_all(points: &[(f64, f64)], pu: f64, pv: f64) -> bool {
     inside
 }
 
+/// The largest magnitude of any coordinate of `points` (the scale of their
+/// rounding).
+pub fn largest_coordinate(points: &[(f64, f64)]) -> f64 {
+    points
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.0.abs()).max(p.1.abs()))
+}
+
 /// The bands of edges of one outline.
 #[derive(Clone, Debug)]
 pub struct EdgeBands {
@@ -229,10 +237,7 @@ struct CellClasses {
 impl CellClasses {
     fn new(points: &[(f64, f64)], bands: &EdgeBands) -> CellClasses {
         let n = points.len();
-        let largest = points
-            .iter()
-            .fold(0.0f64, |m, p| m.max(p.0.abs()).max(p.1.abs()));
-        let margin = 2.0 * CELL_MARGIN * largest;
+        let margin = 2.0 * CELL_MARGIN * largest_coordinate(points);
         // The outline's box grown by twice the margin: off it every point
         // is outside by the crossing test too.
         let grown = |values: &mut dyn Iterator<Item = f64>| {
@@ -384,9 +389,7 @@ mod tests {
             if i % (n / 256).max(1) != 0 {
                 continue;
             }
-            let largest = points
-                .iter()
-                .fold(0.0f64, |m, p| m.max(p.0.abs()).max(p.1.abs()));
+            let largest = largest_coordinate(points);
             for k in [-16.0, -4.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 4.0, 16.0] {
                 let d = k * CELL_MARGIN * largest;
                 let mid = ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0);
