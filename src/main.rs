@@ -16,6 +16,7 @@ use octobeam::part::{self as region_file, PartHeader, PartReader, PartSeconds, R
 use octobeam::render::image::{BitDepth, Format, Image};
 use octobeam::render::region::{self, Region};
 use octobeam::render::shadows::ShadowKind;
+use octobeam::render::wavefront::ShadingOrder;
 use octobeam::render::{self, RenderSettings};
 use octobeam::scene::generate::{Generator, DEFAULT_SEED};
 use octobeam::scene::nff::MAX_RESOLUTION;
@@ -128,10 +129,17 @@ struct ShadowArgs {
     /// occluder per light and ray depth tested first (cache; Haines &
     /// Greenberg 1986); or the cache, then each light's light buffer, a
     /// cube of direction cells listing the objects seen in them (light-buffer;
-    /// Haines & Greenberg 1986). The same answers every way [default:
-    /// light-buffer, the fastest measured].
+    /// Haines & Greenberg 1986); or a tile's segments toward a light traced
+    /// together as shadow beams through an octree (beam). The same answers
+    /// every way [default: light-buffer, the fastest measured].
     #[arg(long, value_enum, default_value_t = ShadowKind::default())]
     shadows: ShadowKind,
+    /// Shade a tile breadth first, depth by depth, each depth's shadow
+    /// segments in batches per light (wavefront); or sample by sample,
+    /// Whitted's recursion (depth-first, the reference). The same image
+    /// to the bit either way.
+    #[arg(long, value_enum, default_value_t = ShadingOrder::default())]
+    shading: ShadingOrder,
 }
 
 /// How images are written.
@@ -659,8 +667,13 @@ struct BenchArgs {
     /// Screen tile side in pixels.
     #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
     tile: u32,
-    #[command(flatten)]
-    shadows: ShadowArgs,
+    /// Shadow stages of whole renders, comma-separated, compared side by
+    /// side (every cell rendered with each, a row per stage; the same
+    /// answers every way). One only with --primary-only, which casts no
+    /// shadow rays.
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "STAGE,...",
+          default_values_t = [ShadowKind::default()])]
+    shadows: Vec<ShadowKind>,
     #[command(flatten)]
     build: BuildArgs,
     #[command(flatten)]
@@ -861,6 +874,7 @@ fn run_render(args: RenderArgs) -> CliResult {
         time_phases: args.stats,
         region: args.region.region(width, height, args.tile)?,
         shadows: args.shadows.shadows,
+        shading: args.shadows.shading,
     };
     settings.check(&args.memory.limit())?;
     let region = settings.region()?;
@@ -924,6 +938,7 @@ fn run_render(args: RenderArgs) -> CliResult {
             "region": region_json(&region),
             "spp": args.spp,
             "shadows": settings.shadows.name(),
+            "shading": settings.shading,
             "threads": pool.current_num_threads(),
         });
         extend_json(&mut report, counters_json(&output.stats));
@@ -932,6 +947,7 @@ fn run_render(args: RenderArgs) -> CliResult {
             json!({
                 "structure": structure,
                 "light_buffers": output.light_buffers,
+                "shadow_beam_octree": output.shadow_beams,
                 "seconds": {
                     "parse": parse_seconds,
                     "build": build_seconds,
@@ -939,7 +955,7 @@ fn run_render(args: RenderArgs) -> CliResult {
                     "shading": output.shading_seconds,
                     "shadow_rays_summed_over_threads": output.stats.shadow_nanos as f64 * 1e-9,
                     "secondary_rays_summed_over_threads": output.stats.secondary_nanos as f64 * 1e-9,
-                    "light_buffers": output.light_buffer_seconds,
+                    "shadow_setup": output.shadow_setup_seconds,
                     "write": write_seconds,
                     "total": total.elapsed().as_secs_f64(),
                 },
@@ -1006,6 +1022,8 @@ fn counters_json(s: &TraceStats) -> serde_json::Value {
         "primary_hits": s.primary_hits,
         "shadow_blocked": s.shadow_blocked,
         "shadow_cache_hits": s.shadow_cache_hits,
+        "shadow_beams": s.shadow_beams,
+        "shadow_handed_over": s.shadow_handed_over,
         "tests_per_shadow_ray": s.shadow.intersection_tests as f64 / s.shadow.rays.max(1) as f64,
         "intersection_tests": s.intersection_tests(),
         "counters": s,
@@ -1175,7 +1193,7 @@ fn run_bench(args: BenchArgs) -> CliResult {
     config.brute_limit = args.brute_limit;
     config.max_depth = args.max_depth;
     config.tile_pixels = args.tile;
-    config.shadows = args.shadows.shadows;
+    config.shadows = args.shadows;
     config.memory_limit = args.memory.limit();
     config.paper_octree_rule = args.build.max_objects.is_none();
     config.parse = args.scene_args.parse_options();
@@ -1229,7 +1247,10 @@ fn run_bench(args: BenchArgs) -> CliResult {
             if let bench::Outcome::Skipped(reason) = &row.outcome {
                 eprintln!(
                     "skipped {} on {} at {}x{}: {reason}",
-                    row.method, row.scene, row.width, row.height
+                    row.configuration().name(results.several_stages()),
+                    row.scene,
+                    row.width,
+                    row.height
                 );
             }
         }

@@ -138,6 +138,13 @@ pub struct TraceStats {
     /// Shadow rays the shadow cache answered blocked by its cached object
     /// (`--shadows cache`; counted in `shadow_blocked` too).
     pub shadow_cache_hits: u64,
+    /// Shadow beams traced (`--shadows beam`: one per light, depth, tile
+    /// and face of the cube around the light with enough segments).
+    #[serde(default)]
+    pub shadow_beams: u64,
+    /// Shadow segments the beams handed over to be traced ray by ray.
+    #[serde(default)]
+    pub shadow_handed_over: u64,
     /// Time spent answering shadow rays, in nanoseconds summed over threads
     /// (when phases are timed, `--stats`).
     pub shadow_nanos: u64,
@@ -188,6 +195,8 @@ impl AddAssign for TraceStats {
         self.primary_hits += o.primary_hits;
         self.shadow_blocked += o.shadow_blocked;
         self.shadow_cache_hits += o.shadow_cache_hits;
+        self.shadow_beams += o.shadow_beams;
+        self.shadow_handed_over += o.shadow_handed_over;
         self.shadow_nanos += o.shadow_nanos;
         self.secondary_nanos += o.secondary_nanos;
         self.beam += o.beam;

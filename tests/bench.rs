@@ -1,7 +1,8 @@
 //! `octobeam bench` end to end: the binary runs small matrices into
 //! `target/`, and its CSV, JSON, Markdown and SVG files are checked for
 //! shape (every cell present, numbers positive, plots well formed with every
-//! method in the legend), its counters for determinism, and bad arguments
+//! configuration, method and shadow stage, in the legend), its counters for
+//! determinism and for agreement between shadow stages, and bad arguments
 //! for clean failures. No test asserts a time.
 
 mod common;
@@ -168,6 +169,7 @@ fn quick_writes_every_cell_table_and_plot() {
     }
     for row in &rows {
         assert_eq!(row["status"], "measured", "{row:?}");
+        assert_eq!(row["shadows"], "light-buffer", "the default stage");
         assert_eq!(row["spp"], "1");
         assert_eq!(row["repeats"], "1");
         for column in [
@@ -224,6 +226,10 @@ fn quick_writes_every_cell_table_and_plot() {
     ] {
         assert!(report.contains(label), "report.md names {label}");
     }
+    assert!(
+        !report.contains(", shadows "),
+        "one stage: rows named by method alone"
+    );
 
     for scene in scenes {
         for figure in [
@@ -332,6 +338,127 @@ fn primary_only_with_spd_scene_skips_and_is_deterministic() {
 }
 
 #[test]
+fn shadow_stages_are_compared_side_by_side() {
+    let dir = scratch("shadow_stages");
+    bench(
+        &dir,
+        &[
+            "--scenes",
+            "teapot-6",
+            "--methods",
+            "bvh-sah,beam",
+            "--resolutions",
+            "32x24",
+            "--repeats",
+            "1",
+            "--shadows",
+            "rays,beam",
+        ],
+    );
+    let text = read(&dir.join("results.csv"));
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.split(',').any(|c| c == "shadows"),
+        "a shadows column: {header}"
+    );
+    let rows = csv_rows(&text);
+    // One cell per method, each with both stages, the stage innermost.
+    let order: Vec<(&str, &str)> = rows
+        .iter()
+        .map(|r| (r["method"].as_str(), r["shadows"].as_str()))
+        .collect();
+    assert_eq!(
+        order,
+        [
+            ("bvh-sah", "rays"),
+            ("bvh-sah", "beam"),
+            ("beam", "rays"),
+            ("beam", "beam"),
+        ]
+    );
+    for row in &rows {
+        assert_eq!(row["status"], "measured", "{row:?}");
+        assert!(number(row, "shading_s_median") > 0.0, "{row:?}");
+    }
+    let json: Value = serde_json::from_str(&read(&dir.join("results.json"))).unwrap();
+    assert_eq!(json["meta"]["shadows"], serde_json::json!(["rays", "beam"]));
+    let cells = json["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), rows.len());
+    for (cell, row) in cells.iter().zip(&rows) {
+        assert_eq!(cell["shadows"].as_str(), Some(row["shadows"].as_str()));
+    }
+    // Every stage gives the same answers: the same rays, and the same
+    // shadow rays blocked, in the two stages of a cell.
+    assert!(number(&rows[0], "shadow_blocked") > 0.0, "some shadows");
+    for (pair, json_pair) in rows.chunks(2).zip(cells.chunks(2)) {
+        for column in [
+            "primary_hits",
+            "shadow_rays",
+            "reflected_rays",
+            "refracted_rays",
+            "shadow_blocked",
+        ] {
+            assert_eq!(pair[0][column], pair[1][column], "{column}: {pair:?}");
+        }
+        let counters = |i: usize| &json_pair[i]["counters"];
+        for kind in ["primary", "shadow", "reflected", "refracted"] {
+            assert_eq!(
+                counters(0)[kind]["rays"],
+                counters(1)[kind]["rays"],
+                "{kind} rays"
+            );
+        }
+        assert_eq!(counters(0)["primary"], counters(1)["primary"]);
+        assert_eq!(counters(0)["shadow_blocked"], counters(1)["shadow_blocked"]);
+    }
+
+    let labels = [
+        "bvh-sah, shadows rays",
+        "bvh-sah, shadows beam",
+        "beam (T.Haces), shadows rays",
+        "beam (T.Haces), shadows beam",
+    ];
+    let report = read(&dir.join("report.md"));
+    for label in labels {
+        assert!(report.contains(label), "report.md names {label}");
+    }
+    assert!(report.contains("rays, beam"), "report.md lists the stages");
+    for figure in [
+        "time-by-resolution",
+        "time-vs-rays",
+        "rays-per-second",
+        "tests-per-ray",
+    ] {
+        check_svg(&dir.join(format!("{figure}-teapot-6.svg")), &labels);
+    }
+    // Each configuration its own colour: four different swatches.
+    let svg = read(&dir.join("time-by-resolution-teapot-6.svg"));
+    let mut fills: Vec<&str> = svg
+        .split("fill=\"#")
+        .skip(1)
+        .map(|s| &s[..6])
+        .filter(|c| !["000000", "FFFFFF", "505050"].contains(c))
+        .collect();
+    fills.sort();
+    fills.dedup();
+    assert_eq!(fills.len(), 4, "one colour per configuration: {fills:?}");
+}
+
+/// One shadow stage with primary visibility alone is fine (two are refused:
+/// `bad_arguments_fail_cleanly`).
+#[test]
+fn one_shadow_stage_goes_with_primary_only() {
+    let dir = scratch("primary_only_stage");
+    let small = ["--scenes", "paper-cluster", "--resolutions", "32x24"];
+    bench(
+        &dir,
+        &[&small[..], &["--shadows", "beam", "--primary-only"]].concat(),
+    );
+    let rows = csv_rows(&read(&dir.join("results.csv")));
+    assert!(rows.iter().all(|r| r["shadows"] == "beam"), "{rows:?}");
+}
+
+#[test]
 fn bad_arguments_fail_cleanly() {
     let dir = scratch("bad");
     let out_dir = dir.to_str().unwrap();
@@ -346,6 +473,12 @@ fn bad_arguments_fail_cleanly() {
         (vec!["--repeats", "0"], "repeats"),
         (vec!["--threads", "0"], "threads"),
         (vec!["--brute-limit", "0"], "positive"),
+        (
+            vec!["--shadows", "rays,beam", "--primary-only"],
+            "--primary-only",
+        ),
+        (vec!["--shadows", "beam,rays,beam"], "beam twice"),
+        (vec!["--shadows", "rays,frobnicate"], "frobnicate"),
     ] {
         let mut all = vec!["bench", "--quick", "--quiet", "--out", out_dir];
         all.extend_from_slice(&args);

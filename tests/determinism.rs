@@ -61,6 +61,7 @@ fn check(scene: &Scene, what: &str, width: u32, height: u32, spp: u32, jitter: O
         time_phases: false,
         region: None,
         shadows: ShadowKind::Rays,
+        shading: Default::default(),
     };
     let mut reference: Option<Fingerprint> = None;
     for tile in [16, 7, 1, 1000] {
@@ -159,6 +160,7 @@ fn seeds_matter() {
         time_phases: false,
         region: None,
         shadows: Default::default(),
+        shading: Default::default(),
     };
     let regular = fingerprint(&render_in_pool(&scene, &settings(None), 2, BRUTE));
     let a = fingerprint(&render_in_pool(&scene, &settings(Some(1)), 2, BRUTE));

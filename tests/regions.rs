@@ -46,6 +46,7 @@ fn settings(width: u32, height: u32, spp: u32, jitter: Option<u64>, tile: u32) -
         time_phases: false,
         region: None,
         shadows: Default::default(),
+        shading: Default::default(),
     }
 }
 

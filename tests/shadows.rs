@@ -2,22 +2,28 @@
 //! occlusion query does, segment by segment and in sequence (so that the
 //! cache is exercised in every state it reaches): for every exact
 //! accelerator, on generated scenes, every SPD scene and both paper scenes,
-//! with lights outside the scene, inside it, at the centre of an object
-//! (inside a sphere), on the scene box's faces and at the scene's own
-//! lights, from hit points of primary rays (coherent, as a tile's are) and
+//! with lights outside the scene, inside it (at the centre of the scene's
+//! box, on the octrees' first split planes), at the centre of an object
+//! (inside a sphere) and on its surface, on a polygon's vertex, on the
+//! scene box's faces and at the scene's own lights, from hit points of primary rays (coherent, as a tile's are) and
 //! from random points, at grazing angles among them. And a render's image
 //! is the same to the bit with either stage, for every thread count, with
-//! the same blocked shadow rays.
+//! the same blocked shadow rays. The same answers come in batches (as a
+//! tile's wavefront asks them: every stage, the shadow beams among them,
+//! which only batches exercise), and the image is the same in both shading
+//! orders, for every tile size.
 
 mod common;
 
 use octobeam::accel::light_buffer::LightBuffer;
+use octobeam::accel::shadow_beam::ShadowBeams;
 use octobeam::accel::{AccelKind, AccelSpec, Accelerator};
 use octobeam::geometry::Primitive;
 use octobeam::math::{Ray, Vec3};
 use octobeam::method::MethodName;
 use octobeam::random::SplitMix64;
-use octobeam::render::shadows::{ShadowKind, Shadows};
+use octobeam::render::shadows::{ShadowBatch, ShadowKind, ShadowStructures, Shadows};
+use octobeam::render::wavefront::ShadingOrder;
 use octobeam::render::RenderSettings;
 use octobeam::scene::generate::random_scene;
 use octobeam::scene::{Camera, Scene};
@@ -42,7 +48,17 @@ fn lights(scene: &Scene, rng: &mut SplitMix64) -> Vec<Vec3> {
         .iter()
         .find(|o| matches!(o, Primitive::Sphere(_)))
     {
+        // Inside a sphere, and touching it.
         lights.push(s.centre);
+        lights.push(s.centre + Vec3::new(0.0, 0.0, s.radius));
+    }
+    if let Some(Primitive::Polygon(p)) = scene
+        .objects
+        .iter()
+        .find(|o| matches!(o, Primitive::Polygon(_)))
+    {
+        // On a polygon's vertex.
+        lights.push(p.vertices()[0]);
     }
     lights
 }
@@ -95,25 +111,26 @@ fn check_scene(scene: &Scene, what: &str) {
         expected.iter().any(|&b| b) && expected.iter().any(|&b| !b),
         "{what}: both answers occur"
     );
-    let buffers: Vec<LightBuffer> = lights
-        .iter()
-        .map(|&light| LightBuffer::new(&scene.objects, light))
-        .collect();
+    let structures = ShadowStructures {
+        light_buffers: lights
+            .iter()
+            .map(|&light| LightBuffer::new(&scene.objects, light))
+            .collect(),
+        beams: Some(ShadowBeams::new(&scene.objects)),
+    };
     for &kind in AccelKind::all().iter().filter(|k| k.is_exact()) {
         let accel: Box<dyn Accelerator + '_> = AccelSpec::of(kind).build(&scene.objects);
         for stage in ShadowKind::all() {
-            let mut shadows = Shadows::new(stage, &buffers, lights.len(), 2);
+            let what = format!("{what}, {}, {}", kind.name(), stage.name());
+            let mut shadows = Shadows::new(stage, &structures, lights.len(), 2);
             let mut stats = TraceStats::default();
             for (i, ((light, segment), &blocked)) in segments.iter().zip(&expected).enumerate() {
                 let depth = 1 + (i % 2) as u32;
                 let got =
                     shadows.occluded(&*accel, &scene.objects, segment, *light, depth, &mut stats);
                 assert_eq!(
-                    got,
-                    blocked,
-                    "{what}, {}, {}: segment {i} {segment:?} toward light {light}",
-                    kind.name(),
-                    stage.name()
+                    got, blocked,
+                    "{what}: segment {i} {segment:?} toward light {light}"
                 );
             }
             let blocked = expected.iter().filter(|&&b| b).count() as u64;
@@ -122,11 +139,82 @@ fn check_scene(scene: &Scene, what: &str) {
             if stage == ShadowKind::Cache {
                 assert!(
                     stats.shadow_cache_hits > 0,
-                    "{what}, {}: the cache answers some",
-                    kind.name()
+                    "{what}: the cache answers some"
                 );
             }
+            check_batches(
+                scene,
+                &*accel,
+                stage,
+                &structures,
+                &lights,
+                &segments,
+                &expected,
+                &what,
+            );
         }
+    }
+}
+
+/// The same segments asked in batches per light: all of a light's at once
+/// (its primary hits' coherent segments and the random ones), then in
+/// batches of 40 and of 7 (some too small for a beam on any face).
+#[allow(clippy::too_many_arguments)]
+fn check_batches(
+    scene: &Scene,
+    accel: &dyn Accelerator,
+    stage: ShadowKind,
+    structures: &ShadowStructures,
+    lights: &[Vec3],
+    segments: &[(usize, Ray)],
+    expected: &[bool],
+    what: &str,
+) {
+    let mut shadows = Shadows::new(stage, structures, lights.len(), 1);
+    let mut stats = TraceStats::default();
+    let mut batch = ShadowBatch::default();
+    let mut asked = 0;
+    for size in [usize::MAX, 40, 7] {
+        for (l, &position) in lights.iter().enumerate() {
+            let of_light: Vec<usize> = (0..segments.len())
+                .filter(|&i| segments[i].0 == l)
+                .collect();
+            for chunk in of_light.chunks(size.min(of_light.len()).max(1)) {
+                batch.clear();
+                for &i in chunk {
+                    batch.push(segments[i].1);
+                }
+                shadows.answer(
+                    accel,
+                    &scene.objects,
+                    l,
+                    position,
+                    1,
+                    &mut batch,
+                    &mut stats,
+                );
+                for (k, &i) in chunk.iter().enumerate() {
+                    assert_eq!(
+                        batch.blocked[k], expected[i],
+                        "{what}, batches of {size}: segment {i} {:?} toward light {l}",
+                        segments[i].1
+                    );
+                }
+                asked += chunk.len() as u64;
+            }
+        }
+    }
+    assert_eq!(stats.shadow.rays, asked, "{what}: every segment counted");
+    let blocked = 3 * expected.iter().filter(|&&b| b).count() as u64;
+    assert_eq!(stats.shadow_blocked, blocked, "{what}");
+    if stage == ShadowKind::Beam {
+        assert!(stats.shadow_beams > 0, "{what}: beams traced");
+        assert!(
+            stats.shadow_handed_over > 0,
+            "{what}: small parts handed over"
+        );
+    } else {
+        assert_eq!(stats.shadow_beams + stats.shadow_handed_over, 0, "{what}");
     }
 }
 
@@ -149,18 +237,21 @@ fn spd_and_paper_scenes() {
 }
 
 #[test]
-fn images_are_the_same_with_every_stage() {
+fn images_are_the_same_with_every_stage_and_order() {
     for (scene, what) in [
         (common::load_spd("balls-4"), "balls-4"),
         (common::load_spd("teapot-6"), "teapot-6"),
+        (common::load_spd("gears-4"), "gears-4"),
         (Scene::default_scene(), "default scene"),
     ] {
-        let settings = |shadows| RenderSettings {
+        let settings = |shadows, shading, tile_pixels| RenderSettings {
             width: 37,
             height: 29,
             spp: 4,
             jitter_seed: Some(3),
             shadows,
+            shading,
+            tile_pixels,
             ..RenderSettings::for_scene(&scene)
         };
         let bits = |out: &octobeam::render::RenderOutput| -> Vec<[u64; 3]> {
@@ -170,20 +261,44 @@ fn images_are_the_same_with_every_stage() {
                 .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
                 .collect()
         };
-        let rays =
-            common::render_in_pool(&scene, &settings(ShadowKind::Rays), 1, MethodName::DEFAULT);
-        for stage in [ShadowKind::Cache, ShadowKind::LightBuffer] {
-            for threads in [1, 2, 3] {
-                let out =
-                    common::render_in_pool(&scene, &settings(stage), threads, MethodName::DEFAULT);
-                assert!(
-                    bits(&out) == bits(&rays),
-                    "{what}: the image differs with {}, {threads} threads",
+        let reference = settings(ShadowKind::Rays, ShadingOrder::DepthFirst, 16);
+        let rays = common::render_in_pool(&scene, &reference, 1, MethodName::DEFAULT);
+        for stage in ShadowKind::all() {
+            for (shading, threads, tile) in [
+                (ShadingOrder::DepthFirst, 1, 16),
+                (ShadingOrder::Wavefront, 1, 16),
+                (ShadingOrder::Wavefront, 2, 16),
+                (ShadingOrder::Wavefront, 3, 7),
+                (ShadingOrder::Wavefront, 2, 40),
+            ] {
+                let asked = settings(stage, shading, tile);
+                let out = common::render_in_pool(&scene, &asked, threads, MethodName::DEFAULT);
+                let how = format!(
+                    "{what}, {}, {shading:?}, {threads} threads, tile {tile}",
                     stage.name()
                 );
-                assert_eq!(out.stats.shadow_blocked, rays.stats.shadow_blocked);
-                assert_eq!(out.stats.shadow.rays, rays.stats.shadow.rays);
-                assert!(out.stats.shadow_cache_hits > 0 || rays.stats.shadow_blocked == 0);
+                assert!(bits(&out) == bits(&rays), "{how}: the image differs");
+                assert_eq!(out.stats.shadow_blocked, rays.stats.shadow_blocked, "{how}");
+                assert_eq!(out.stats.shadow.rays, rays.stats.shadow.rays, "{how}");
+                assert_eq!(out.stats.reflected, rays.stats.reflected, "{how}");
+                assert_eq!(out.stats.refracted, rays.stats.refracted, "{how}");
+                if stage == ShadowKind::Cache && tile == 16 {
+                    // The same cache states in either order: the same work.
+                    let depth_first = settings(stage, ShadingOrder::DepthFirst, 16);
+                    let reference =
+                        common::render_in_pool(&scene, &depth_first, 1, MethodName::DEFAULT);
+                    assert_eq!(out.stats.shadow, reference.stats.shadow, "{how}");
+                    assert_eq!(
+                        out.stats.shadow_cache_hits, reference.stats.shadow_cache_hits,
+                        "{how}"
+                    );
+                }
+                if stage != ShadowKind::Rays && stage != ShadowKind::Beam {
+                    assert!(out.stats.shadow_cache_hits > 0 || rays.stats.shadow_blocked == 0);
+                }
+                if stage == ShadowKind::Beam && shading == ShadingOrder::Wavefront {
+                    assert!(out.stats.shadow_beams > 0, "{how}: beams traced");
+                }
             }
         }
     }

@@ -75,7 +75,7 @@ lines += ["Shadow tests per shadow ray (depth 1): " + ", ".join(
     f"{s} " + " / ".join(f"{next(r for r in rows if r['scene'] == s and r['max_depth'] == 1 and r['config'] == c)['tests_per_shadow_ray']:.2f}"
                          for c in configs) for s in scenes) + " (" + " / ".join(configs) + ")"]
 lines += ["", "Light buffers' build, seconds (in the shading phase; median at depth 1): " + ", ".join(
-    f"{s} {med(s, 1, 1, 'light-buffer', lambda r: r['seconds']['light_buffers']):.3f}" for s in scenes)]
+    f"{s} {med(s, 1, 1, 'light-buffer', lambda r: r['seconds']['shadow_setup']):.3f}" for s in scenes)]
 for spp in [1, 4]:
     lines += ["", f"## Whole renders (depth 5, {spp} spp): build + primary visibility + shading, seconds", "",
               "| scene | " + " | ".join(configs) + " | baseline / cache | baseline / light-buffer |",

@@ -7,6 +7,6 @@ stats_line() {
     shift
     ./target/release/octobeam render "$@" --threads 1 --stats -o /dev/null \
         | python3 -c "import json, sys; r = json.load(sys.stdin); \
-r.pop('structure'); r.pop('light_buffers', None); r.update(json.loads(sys.argv[1])); \
+r.pop('structure'); r.pop('light_buffers', None); r.pop('shadow_beam_octree', None); r.update(json.loads(sys.argv[1])); \
 print(json.dumps(r))" "$tags"
 }

@@ -98,7 +98,7 @@ pub struct LightBuffer {
 
 /// How far a footprint's tangent ranges are widened: far above the
 /// directions' rounding (see the module's doc).
-const TANGENT_MARGIN: f64 = 1e-8;
+pub const TANGENT_MARGIN: f64 = 1e-8;
 /// The narrowest window, in tangent units.
 const MIN_WINDOW: f64 = 1e-6;
 
@@ -106,9 +106,7 @@ impl LightBuffer {
     /// The light buffer of the light at `light` over `objects`.
     pub fn new(objects: &[Primitive], light: Vec3) -> LightBuffer {
         let boxes = reference_boxes(objects);
-        let scale = boxes
-            .iter()
-            .fold(light.abs().max_component(), |s, b| s.max(b.magnitude()));
+        let scale = scale(&boxes, light);
         // Objects by their boxes' distance from the light, then index.
         let mut order: Vec<(f32, u32)> = boxes
             .iter()
@@ -233,23 +231,15 @@ impl LightBuffer {
         None
     }
 
-    /// The cell of the direction `w` from the light (not zero): the face of
-    /// its largest component (ties to the lower axis), then its tangents
-    /// (outside the face's window, the nearest cell).
+    /// The cell of the direction `w` from the light (not zero): that of its
+    /// face and tangents ([`face_and_tangents`]; outside the face's window,
+    /// the nearest cell).
     #[inline]
     fn cell(&self, w: Vec3) -> usize {
-        let a = [w.x.abs(), w.y.abs(), w.z.abs()];
-        let axis = if a[0] >= a[1] && a[0] >= a[2] {
-            0
-        } else if a[1] >= a[2] {
-            1
-        } else {
-            2
-        };
-        let face = 2 * axis + usize::from(w[axis] < 0.0);
+        let (face, [u, v]) = face_and_tangents(w);
         let window = &self.windows[face];
-        let col = window.cell(0, w[(axis + 1) % 3] / a[axis], self.side) as usize;
-        let row = window.cell(1, w[(axis + 2) % 3] / a[axis], self.side) as usize;
+        let col = window.cell(0, u, self.side) as usize;
+        let row = window.cell(1, v, self.side) as usize;
         (face * self.side as usize + row) * self.side as usize + col
     }
 
@@ -267,48 +257,93 @@ impl LightBuffer {
     }
 }
 
+/// The face of the cube around the light that the direction `w` (not
+/// zero) passes through, the one of its largest component (ties to the
+/// lower axis), numbered `2 * axis + (component negative)`, and its
+/// tangents there: the next two components (cyclically) over the largest.
+/// One expression for footprints' cells and look-ups alike.
+#[inline]
+pub fn face_and_tangents(w: Vec3) -> (usize, [f64; 2]) {
+    let a = [w.x.abs(), w.y.abs(), w.z.abs()];
+    let axis = if a[0] >= a[1] && a[0] >= a[2] {
+        0
+    } else if a[1] >= a[2] {
+        1
+    } else {
+        2
+    };
+    let face = 2 * axis + usize::from(w[axis] < 0.0);
+    (
+        face,
+        [w[(axis + 1) % 3] / a[axis], w[(axis + 2) % 3] / a[axis]],
+    )
+}
+
+/// The scale `S` of the module's argument: the largest coordinate
+/// magnitude of `boxes` and the light.
+pub fn scale(boxes: &[Aabb], light: Vec3) -> f64 {
+    boxes
+        .iter()
+        .fold(light.abs().max_component(), |s, b| s.max(b.magnitude()))
+}
+
 /// The distance from `light` to the box `b` (zero inside it), rounded down
 /// with a relative margin for its own rounding.
-fn distance_below(b: &Aabb, light: Vec3) -> f32 {
+pub fn distance_below(b: &Aabb, light: Vec3) -> f32 {
     f32_down(b.distance_to(light) * (1.0 - 1e-9))
+}
+
+/// The tangent ranges of the box `b` seen from `light` on face `face`
+/// (clipped to the face; not widened), if it is seen there: they hold the
+/// tangents of every point of the box in front of the face's plane.
+pub fn footprint_on(b: &Aabb, light: Vec3, face: usize) -> Option<[[f64; 2]; 2]> {
+    let (axis, negative) = (face / 2, face % 2 == 1);
+    let lo = b.min - light;
+    let hi = b.max - light;
+    let (z0, z1) = if negative {
+        (-hi[axis], -lo[axis])
+    } else {
+        (lo[axis], hi[axis])
+    };
+    if z1 <= 0.0 {
+        return None;
+    }
+    // Points of the box on the light's side of the face's plane reach
+    // tangents without bound: the smallest positive depth.
+    let z0 = z0.max(f64::MIN_POSITIVE);
+    let range = |t: usize| {
+        let (x0, x1) = (lo[t], hi[t]);
+        let low = (x0 / z0).min(x0 / z1);
+        let high = (x1 / z0).max(x1 / z1);
+        // A NaN bound (infinite coordinates) takes the whole face.
+        [
+            if low.is_nan() { -1.0 } else { low.max(-1.0) },
+            if high.is_nan() { 1.0 } else { high.min(1.0) },
+        ]
+    };
+    let tangents = [range((axis + 1) % 3), range((axis + 2) % 3)];
+    tangents.iter().all(|t| t[0] <= t[1]).then_some(tangents)
+}
+
+/// Whether the tangent ranges `footprint`, widened by [`TANGENT_MARGIN`],
+/// hold the tangents `t`.
+#[inline]
+pub fn footprint_holds(footprint: &[[f64; 2]; 2], t: [f64; 2]) -> bool {
+    (0..2).all(|k| {
+        footprint[k][0] - TANGENT_MARGIN <= t[k] && t[k] <= footprint[k][1] + TANGENT_MARGIN
+    })
 }
 
 /// Pushes onto `faces` the faces on which the box `b` is seen from
 /// `light`, with its tangent ranges there (clipped to the face).
 fn faces_seen(b: &Aabb, light: Vec3, entry: Entry, faces: &mut Vec<Footprint>) {
-    let lo = b.min - light;
-    let hi = b.max - light;
-    for axis in 0..3 {
-        for negative in [false, true] {
-            let (z0, z1) = if negative {
-                (-hi[axis], -lo[axis])
-            } else {
-                (lo[axis], hi[axis])
-            };
-            if z1 <= 0.0 {
-                continue;
-            }
-            // Points of the box on the light's side of the face's plane
-            // reach tangents without bound: the smallest positive depth.
-            let z0 = z0.max(f64::MIN_POSITIVE);
-            let range = |t: usize| {
-                let (x0, x1) = (lo[t], hi[t]);
-                let low = (x0 / z0).min(x0 / z1);
-                let high = (x1 / z0).max(x1 / z1);
-                // A NaN bound (infinite coordinates) takes the whole face.
-                [
-                    if low.is_nan() { -1.0 } else { low.max(-1.0) },
-                    if high.is_nan() { 1.0 } else { high.min(1.0) },
-                ]
-            };
-            let tangents = [range((axis + 1) % 3), range((axis + 2) % 3)];
-            if tangents.iter().all(|t| t[0] <= t[1]) {
-                faces.push(Footprint {
-                    entry,
-                    face: 2 * axis + usize::from(negative),
-                    tangents,
-                });
-            }
+    for face in 0..6 {
+        if let Some(tangents) = footprint_on(b, light, face) {
+            faces.push(Footprint {
+                entry,
+                face,
+                tangents,
+            });
         }
     }
 }

@@ -19,6 +19,7 @@ pub mod grid;
 pub mod light_buffer;
 pub mod octree;
 pub(crate) mod query;
+pub mod shadow_beam;
 
 pub use brute::BruteForce;
 pub use bvh::{BvhReport, GoldsmithSalmonBvh, InsertionOrder, SahBvh, SahOptions, WideOptions};

@@ -1,7 +1,8 @@
 //! The experiments of the paper (its figures 6 and 7), and more: a matrix
-//! of scenes × samples per pixel × resolutions × methods, each cell rendered
-//! (or, with [`BenchConfig::primary_only`], its primary visibility traced
-//! alone through [`count_primary`]) [`BenchConfig::repeats`] times.
+//! of scenes × samples per pixel × resolutions × methods × shadow stages
+//! ([`ShadowKind`], how a whole render answers its shadow rays), each cell
+//! rendered (or, with [`BenchConfig::primary_only`], its primary visibility
+//! traced alone through [`count_primary`]) [`BenchConfig::repeats`] times.
 //!
 //! Each repeat builds the method's structures afresh, so a cell keeps four times
 //! apart, as median, minimum and maximum over its repeats: build, primary
@@ -9,20 +10,27 @@
 //! three. The paper's comparison is T.Haces (`beam`) against B.Box
 //! (`bvh-gs`), Samet-Estándar (`octree-samet`) and Samet-Net
 //! (`octree-links`) on its two scenes at five resolutions ([`BenchConfig::paper`]).
-//! A row is named by its whole method ([`MethodName`]: `bvh-sah` for
-//! every ray through the SAH BVH, `beam+bvh-sah` for beams and the SAH BVH
-//! for the rest, `beam` for the paper's beams and octree-links).
+//! A row is named by its [`Configuration`]: its whole method
+//! ([`MethodName`]: `bvh-sah` for every ray through the SAH BVH,
+//! `beam+bvh-sah` for beams and the SAH BVH for the rest, `beam` for the
+//! paper's beams and octree-links) and its shadow stage. A run of one stage
+//! names its rows by method alone; with [`BenchConfig::primary_only`],
+//! which casts no shadow rays, a run has one stage.
 //!
 //! The repeats run in rounds, every cell once per round, so that a burst
 //! of load from elsewhere on a shared machine spoils one repeat of many
 //! cells (which the medians discard) rather than every repeat of one.
 //!
 //! Invariants: rows come in a fixed order (scene, samples per pixel,
-//! resolution, method, as listed in the configuration); the counters of a
-//! cell are its first repeat's, and they do not depend on timing or on the
-//! number of threads, so every output but the times is the same from run to
-//! run. Brute force is skipped, with the reason recorded in its row, where
-//! its cost, estimated as objects × primary rays, is above
+//! resolution, method, shadow stage, as listed in the configuration), one
+//! per cell, a cell being a (method, shadow stage) pair at a scene, number
+//! of samples and resolution; the counters of a cell are its first
+//! repeat's, and they do not depend on timing or on the number of threads,
+//! so every output but the times is the same from run to run. Every shadow
+//! stage gives the same answers, so two cells that differ only in their
+//! stage count the same rays and the same blocked shadow rays. Brute force
+//! is skipped, with the reason recorded in its row, where its cost,
+//! estimated as objects × primary rays, is above
 //! [`BenchConfig::brute_limit`]. A beam cell, and every cell of whole
 //! renders, has one more, untimed, run with the phase timers on: the shares
 //! of the beam tracer's phases, the seconds of shadow rays and of reflected
@@ -97,6 +105,38 @@ pub fn method_label(method: MethodName) -> String {
     }
 }
 
+/// What identifies a row, and a line of its tables and plots: a method
+/// and the shadow stage its renders ran with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Configuration {
+    pub method: MethodName,
+    pub shadows: ShadowKind,
+}
+
+impl Configuration {
+    /// The method's label ([`method_label`]), followed, when the run has
+    /// `several_stages`, by the stage: `beam (T.Haces), shadows rays`.
+    pub fn label(&self, several_stages: bool) -> String {
+        match several_stages {
+            false => method_label(self.method),
+            true => format!(
+                "{}, shadows {}",
+                method_label(self.method),
+                self.shadows.name()
+            ),
+        }
+    }
+
+    /// The method's name, followed by the stage with `several_stages`:
+    /// `beam, shadows rays`.
+    pub fn name(&self, several_stages: bool) -> String {
+        match several_stages {
+            false => self.method.to_string(),
+            true => format!("{}, shadows {}", self.method, self.shadows.name()),
+        }
+    }
+}
+
 /// What to run.
 #[derive(Clone, Debug)]
 pub struct BenchConfig {
@@ -125,8 +165,10 @@ pub struct BenchConfig {
     pub max_depth: u32,
     /// Side of a screen tile in pixels.
     pub tile_pixels: u32,
-    /// How shadow rays are answered in whole renders.
-    pub shadows: ShadowKind,
+    /// How shadow rays are answered in whole renders: each stage a
+    /// dimension of the matrix (stages unique; exactly one with
+    /// `primary_only`, which casts no shadow rays).
+    pub shadows: Vec<ShadowKind>,
     /// The memory a cell's render may hold.
     pub memory_limit: MemoryLimit,
     /// How the run was asked for, recorded with the results.
@@ -164,7 +206,7 @@ impl BenchConfig {
             parse: ParseOptions::default(),
             max_depth: 5,
             tile_pixels: 16,
-            shadows: ShadowKind::default(),
+            shadows: vec![ShadowKind::default()],
             memory_limit: crate::limits::default_memory_limit(),
             provenance: Provenance::default(),
         }
@@ -232,6 +274,8 @@ pub struct Cell {
     pub scene: usize,
     /// Index into [`BenchConfig::methods`].
     pub method: usize,
+    /// The shadow stage, one of [`BenchConfig::shadows`].
+    pub shadows: ShadowKind,
     pub width: u32,
     pub height: u32,
     pub spp: u32,
@@ -317,6 +361,8 @@ pub struct Row {
     pub scene: String,
     pub objects: usize,
     pub method: MethodName,
+    /// The shadow stage of the cell's renders.
+    pub shadows: ShadowKind,
     pub width: u32,
     pub height: u32,
     pub spp: u32,
@@ -325,6 +371,14 @@ pub struct Row {
 }
 
 impl Row {
+    /// What identifies the row within its scene, samples and resolution.
+    pub fn configuration(&self) -> Configuration {
+        Configuration {
+            method: self.method,
+            shadows: self.shadows,
+        }
+    }
+
     pub fn measured(&self) -> Option<&Measurement> {
         match &self.outcome {
             Outcome::Measured(m) => Some(m),
@@ -352,7 +406,8 @@ pub struct Meta {
     pub octree_max_objects: usize,
     pub octree_max_depth: u32,
     pub max_depth: u32,
-    pub shadows: ShadowKind,
+    /// The shadow stages, in the order each cell's run them.
+    pub shadows: Vec<ShadowKind>,
 }
 
 /// A finished run.
@@ -376,8 +431,15 @@ impl BenchResults {
         distinct(self.rows.iter().map(|r| (r.width, r.height)))
     }
 
-    pub fn methods(&self) -> Vec<MethodName> {
-        distinct(self.rows.iter().map(|r| r.method))
+    /// The (method, shadow stage) pairs, in the order they ran.
+    pub fn configurations(&self) -> Vec<Configuration> {
+        distinct(self.rows.iter().map(Row::configuration))
+    }
+
+    /// Whether the run compared more than one shadow stage, when rows are
+    /// named by their stage as well as their method.
+    pub fn several_stages(&self) -> bool {
+        self.meta.shadows.len() > 1
     }
 
     /// The rows of one scene, in the order they ran.
@@ -402,7 +464,9 @@ pub struct BenchProgress<'a> {
     /// Index of the run about to start, of `runs` in all.
     pub index: usize,
     pub runs: usize,
-    /// The cell and run: `paper-random 640x480 spp 1 octree-links, repeat 2/5`.
+    /// The cell and run: `paper-random 640x480 spp 1 octree-links, repeat
+    /// 2/5`, the stage after the method (`octree-links, shadows beam`) when
+    /// the run has several.
     pub what: &'a str,
     /// Estimated work done and in all, in primary rays traced.
     pub work_done: u64,
@@ -433,6 +497,7 @@ impl Bench {
             ("methods", config.methods.is_empty()),
             ("resolutions", config.resolutions.is_empty()),
             ("samples per pixel", config.spp.is_empty()),
+            ("shadow stages", config.shadows.is_empty()),
         ];
         if let Some((what, _)) = empty.iter().find(|(_, e)| *e) {
             return Err(BenchError::Config(format!(
@@ -451,6 +516,24 @@ impl Bench {
         {
             return Err(BenchError::Config(format!(
                 "expected each method once, found {m} twice"
+            )));
+        }
+        if let Some(s) = config
+            .shadows
+            .iter()
+            .find(|&s| config.shadows.iter().filter(|&t| t == s).count() > 1)
+        {
+            return Err(BenchError::Config(format!(
+                "expected each shadow stage once, found {} twice",
+                s.name()
+            )));
+        }
+        if config.primary_only && config.shadows.len() > 1 {
+            let stages: Vec<&str> = config.shadows.iter().map(|s| s.name()).collect();
+            return Err(BenchError::Config(format!(
+                "expected one shadow stage with primary visibility alone (--primary-only), found {} ({}): it casts no shadow rays, so every stage would measure the same",
+                stages.len(),
+                stages.join(", ")
             )));
         }
         if let Some(n) = config.spp.iter().find(|&&n| !is_square(n)) {
@@ -490,8 +573,15 @@ impl Bench {
                 .check(&memory)
                 .map_err(|source| BenchError::Limit {
                     cell: format!(
-                        "{} {}x{} spp {}",
-                        bench.scenes[cell.scene].spec, cell.width, cell.height, cell.spp
+                        "{} {}x{} spp {}{}",
+                        bench.scenes[cell.scene].spec,
+                        cell.width,
+                        cell.height,
+                        cell.spp,
+                        match bench.config.shadows.len() {
+                            1 => String::new(),
+                            _ => format!(" shadows {}", cell.shadows.name()),
+                        }
                     ),
                     source,
                 })?;
@@ -515,13 +605,16 @@ impl Bench {
             for &spp in &c.spp {
                 for &(width, height) in &c.resolutions {
                     for method in 0..c.methods.len() {
-                        cells.push(Cell {
-                            scene,
-                            method,
-                            width,
-                            height,
-                            spp,
-                        });
+                        for &shadows in &c.shadows {
+                            cells.push(Cell {
+                                scene,
+                                method,
+                                shadows,
+                                width,
+                                height,
+                                spp,
+                            });
+                        }
                     }
                 }
             }
@@ -532,6 +625,14 @@ impl Bench {
     /// The method of `cell`.
     pub fn method(&self, cell: &Cell) -> MethodName {
         self.config.methods[cell.method].name()
+    }
+
+    /// The method and shadow stage of `cell`.
+    pub fn configuration(&self, cell: &Cell) -> Configuration {
+        Configuration {
+            method: self.method(cell),
+            shadows: cell.shadows,
+        }
     }
 
     /// Why `cell` is not run, if it is not: brute force for primary rays
@@ -599,7 +700,7 @@ impl Bench {
                 cell.width,
                 cell.height,
                 cell.spp,
-                self.method(cell)
+                self.configuration(cell).name(self.config.shadows.len() > 1)
             );
             progress(&BenchProgress {
                 index,
@@ -637,6 +738,7 @@ impl Bench {
                     scene: bench_scene.spec.clone(),
                     objects: bench_scene.scene.objects.len(),
                     method: self.method(cell),
+                    shadows: cell.shadows,
                     width: cell.width,
                     height: cell.height,
                     spp: cell.spp,
@@ -674,7 +776,7 @@ impl Bench {
             octree_max_objects: octree.max_objects,
             octree_max_depth: octree.max_depth,
             max_depth: c.max_depth,
-            shadows: c.shadows,
+            shadows: c.shadows.clone(),
         }
     }
 
@@ -690,7 +792,8 @@ impl Bench {
             show: None,
             time_phases: false,
             region: None,
-            shadows: self.config.shadows,
+            shadows: cell.shadows,
+            shading: Default::default(),
         }
     }
 
@@ -799,6 +902,39 @@ mod tests {
     }
 
     #[test]
+    fn shadow_stages_are_the_innermost_dimension() {
+        let mut config = BenchConfig::quick();
+        config.shadows = vec![ShadowKind::Rays, ShadowKind::Beam];
+        let bench = Bench::new(config).unwrap();
+        let cells = bench.cells();
+        // 2 scenes x 2 resolutions x 4 methods, each with both stages.
+        assert_eq!(cells.len(), 2 * 2 * 4 * 2);
+        for pair in cells.chunks(2) {
+            assert_eq!(
+                (pair[0].shadows, pair[1].shadows),
+                (ShadowKind::Rays, ShadowKind::Beam)
+            );
+            assert_eq!(
+                (pair[0].scene, pair[0].width, pair[0].method),
+                (pair[1].scene, pair[1].width, pair[1].method)
+            );
+            assert_eq!(bench.settings(&pair[1]).shadows, ShadowKind::Beam);
+        }
+        assert_eq!((cells[2].method, cells[2].shadows), (1, ShadowKind::Rays));
+    }
+
+    #[test]
+    fn configurations_are_labelled_by_stage_when_there_are_several() {
+        let c = Configuration {
+            method: MethodName::PAPER_BEAM,
+            shadows: ShadowKind::LightBuffer,
+        };
+        assert_eq!(c.label(false), "beam (T.Haces)");
+        assert_eq!(c.label(true), "beam (T.Haces), shadows light-buffer");
+        assert_eq!(c.name(true), "beam, shadows light-buffer");
+    }
+
+    #[test]
     fn bad_configurations_are_errors() {
         let mut config = BenchConfig::quick();
         config.spp = vec![3];
@@ -809,6 +945,18 @@ mod tests {
         let mut config = BenchConfig::quick();
         config.methods.push(config.methods[0]);
         assert!(matches!(Bench::new(config), Err(BenchError::Config(_))));
+        let mut config = BenchConfig::quick();
+        config.shadows.clear();
+        assert!(matches!(Bench::new(config), Err(BenchError::Config(_))));
+        let mut config = BenchConfig::quick();
+        config.shadows = vec![ShadowKind::Beam, ShadowKind::Rays, ShadowKind::Beam];
+        let err = Bench::new(config).err().map(|e| e.to_string());
+        assert!(err.is_some_and(|e| e.contains("beam twice")));
+        let mut config = BenchConfig::quick();
+        config.primary_only = true;
+        config.shadows = vec![ShadowKind::Rays, ShadowKind::Beam];
+        let err = Bench::new(config).err().map(|e| e.to_string());
+        assert!(err.is_some_and(|e| e.contains("--primary-only") && e.contains("shadow")));
         let mut config = BenchConfig::quick();
         config.scenes = vec!["no-such-scene".into()];
         let err = Bench::new(config).err().map(|e| e.to_string());

@@ -2,22 +2,27 @@
 //! SVG `<text>`, no font file needed). For each scene:
 //!
 //! - `time-by-resolution-SCENE[-sppN].svg`: grouped bars, one group per
-//!   resolution and one bar per method, the median time with a min–max
-//!   whisker (the paper's figures 6a and 7);
-//! - `time-vs-rays-SCENE.svg`: the median time of each method against the
-//!   number of primary rays (figure 6b);
+//!   resolution and one bar per configuration, the median time with a
+//!   min–max whisker (the paper's figures 6a and 7);
+//! - `time-vs-rays-SCENE.svg`: the median time of each configuration
+//!   against the number of primary rays (figure 6b);
 //! - `rays-per-second-SCENE.svg`: primary rays per second of primary
 //!   visibility, against the number of primary rays;
 //! - `tests-per-ray-SCENE.svg`: ray–object intersection tests per primary
 //!   ray, on a logarithmic axis.
 //!
-//! Every method keeps its colour in every figure, and the legend, on the
-//! right, names it with the paper's name where it has one. Skipped cells
-//! leave gaps.
+//! A configuration is a (method, shadow stage) pair ([`Configuration`]),
+//! one bar or line each. Every configuration keeps its colour in every
+//! figure: its method's, lightened or darkened by the stage's place in the
+//! run's list of stages (the first stage keeps the method's own colour).
+//! The legend, on the right, names every configuration, the method with
+//! the paper's name where it has one and, when the run has several
+//! stages, the stage. Skipped cells leave gaps.
 
-use super::{method_label, BenchError, BenchResults, Measurement, Row};
+use super::{BenchError, BenchResults, Configuration, Measurement, Row};
 use crate::accel::AccelKind;
 use crate::method::{MethodName, PrimaryKind};
+use crate::render::shadows::ShadowKind;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -27,12 +32,14 @@ use std::path::{Path, PathBuf};
 
 const SIZE: (u32, u32) = (800, 460);
 const LEGEND_WIDTH: u32 = 210;
+/// The legend's width when its labels name shadow stages too.
+const LEGEND_WIDTH_STAGES: u32 = 350;
 const FONT: &str = "sans-serif";
 
 /// Each method's colour: Tableau 10 by accelerator for the ray-by-ray
 /// methods, red for the paper's beam method, and the accelerator's colour
 /// darkened for beams with another accelerator.
-fn colour(method: MethodName) -> RGBColor {
+fn method_colour(method: MethodName) -> RGBColor {
     if method == MethodName::PAPER_BEAM {
         return RGBColor(214, 39, 40);
     }
@@ -55,6 +62,28 @@ fn colour(method: MethodName) -> RGBColor {
         PrimaryKind::Rays => RGBColor(r, g, b),
         PrimaryKind::Beam => RGBColor(r / 2, g / 2, b / 2),
     }
+}
+
+/// How the stages after a run's first shade their method's colour: the
+/// fraction of the way to white (positive) or to black (negative).
+const STAGE_SHADES: [f64; 3] = [0.45, -0.45, 0.7];
+
+/// A configuration's colour: its method's for the run's first shadow stage
+/// (`stage` 0), then lighter, darker and lighter still for the second,
+/// third and fourth ([`STAGE_SHADES`]); a colour too dark to darken
+/// (black) is lightened a little instead.
+fn colour(method: MethodName, stage: usize) -> RGBColor {
+    let base = method_colour(method);
+    let Some(s) = stage.checked_sub(1) else {
+        return base;
+    };
+    let mut f = STAGE_SHADES[s % STAGE_SHADES.len()];
+    if f < 0.0 && base.0.max(base.1).max(base.2) < 40 {
+        f = 0.2;
+    }
+    let to = if f < 0.0 { 0.0 } else { 255.0 };
+    let mix = |c: u8| (c as f64 + (to - c as f64) * f.abs()).round() as u8;
+    RGBColor(mix(base.0), mix(base.1), mix(base.2))
 }
 
 /// A scene's name as part of a file name: `scenes/teapot-6.nff` gives
@@ -97,15 +126,40 @@ fn tests(r: &Row, m: &Measurement) -> Option<(f64, f64, f64)> {
     (n > 0.0).then_some((n, n, n))
 }
 
-/// A chart's texts, methods and value.
+/// A chart's texts, configurations and value.
 struct Chart<'a> {
     title: String,
     x_desc: &'static str,
     y_desc: &'static str,
     /// Lines under the legend.
     notes: Vec<String>,
-    methods: &'a [MethodName],
+    configurations: &'a [Configuration],
+    /// The run's shadow stages, in order (a configuration's colour depends
+    /// on its stage's place; labels name the stage when there are several).
+    stages: &'a [ShadowKind],
     value: Value,
+}
+
+impl Chart<'_> {
+    fn colour(&self, configuration: Configuration) -> RGBColor {
+        let stage = self
+            .stages
+            .iter()
+            .position(|&s| s == configuration.shadows)
+            .unwrap_or(0);
+        colour(configuration.method, stage)
+    }
+
+    fn label(&self, configuration: Configuration) -> String {
+        configuration.label(self.stages.len() > 1)
+    }
+
+    fn legend_width(&self) -> u32 {
+        match self.stages.len() {
+            0 | 1 => LEGEND_WIDTH,
+            _ => LEGEND_WIDTH_STAGES,
+        }
+    }
 }
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
@@ -132,7 +186,7 @@ pub fn write_plots(dir: &Path, results: &BenchResults) -> Result<Vec<PathBuf>, B
         Ok::<(), BenchError>(())
     };
     let meta = &results.meta;
-    let methods = results.methods();
+    let configurations = results.configurations();
     let resolutions = results.resolutions();
     let spps = results.spps();
     let (time_desc, time_note) = if meta.primary_only {
@@ -155,7 +209,8 @@ pub fn write_plots(dir: &Path, results: &BenchResults) -> Result<Vec<PathBuf>, B
             x_desc: "image resolution (pixels)",
             y_desc,
             notes: notes.iter().map(|n| n.to_string()).collect(),
-            methods: &methods,
+            configurations: &configurations,
+            stages: &meta.shadows,
             value,
         };
         for &spp in &spps {
@@ -240,16 +295,16 @@ fn extent(rows: &[&Row], chart: &Chart) -> (f64, f64) {
 }
 
 /// Where a linear axis cuts values, and where it ends: above every value,
-/// unless one method's values dwarf the others' (its highest more than 2.5
-/// times the next method's), when values above 1.3 times the next method's
-/// highest are cut so that the rest stay readable.
+/// unless one configuration's values dwarf the others' (its highest more
+/// than 2.5 times the next configuration's), when values above 1.3 times
+/// the next one's highest are cut so that the rest stay readable.
 fn linear_top(rows: &[&Row], chart: &Chart) -> (f64, f64) {
     let mut highs: Vec<f64> = chart
-        .methods
+        .configurations
         .iter()
-        .map(|&method| {
+        .map(|&configuration| {
             rows.iter()
-                .filter(|r| r.method == method)
+                .filter(|r| r.configuration() == configuration)
                 .filter_map(|r| (chart.value)(r, r.measured()?))
                 .fold(0.0, |m, (_, _, hi)| f64::max(m, hi))
         })
@@ -316,19 +371,31 @@ fn text_err(e: impl std::fmt::Display) -> String {
     e.to_string()
 }
 
-/// The panel on the right: a swatch and the name of each method, then the
-/// chart's notes and `cut`, the note on values cut at the top, if any.
+/// The panel on the right: a swatch and the label of each configuration,
+/// then the chart's notes and `cut`, the note on values cut at the top, if
+/// any. Entries are packed closer, in a smaller font, when there are too
+/// many for the panel's height at the usual spacing.
 fn legend(area: &Area, chart: &Chart, cut: Option<&str>) -> DrawResult {
     let left = Pos::new(HPos::Left, VPos::Center);
-    let style = TextStyle::from((FONT, 14).into_font()).pos(left);
+    let notes = chart.notes.len() + cut.iter().len();
+    let room = SIZE.1 as i32 - 60 - 18 * notes as i32 - 10;
+    let entries = chart.configurations.len().max(1) as i32;
+    let step = (room / entries).clamp(12, 24);
+    let size = (step - 8).clamp(10, 14);
+    let style = TextStyle::from((FONT, size).into_font()).pos(left);
+    let half = (step / 2 - 2).clamp(4, 7);
     let mut y = 60;
-    for &method in chart.methods {
-        let c = colour(method);
-        area.draw(&Rectangle::new([(6, y - 7), (26, y + 7)], c.filled()))
+    for &configuration in chart.configurations {
+        let c = chart.colour(configuration);
+        area.draw(&Rectangle::new([(6, y - half), (26, y + half)], c.filled()))
             .map_err(text_err)?;
-        area.draw(&Text::new(method_label(method), (32, y), style.clone()))
-            .map_err(text_err)?;
-        y += 24;
+        area.draw(&Text::new(
+            chart.label(configuration),
+            (32, y),
+            style.clone(),
+        ))
+        .map_err(text_err)?;
+        y += step;
     }
     let note = TextStyle::from((FONT, 12).into_font())
         .color(&RGBColor(80, 80, 80))
@@ -341,10 +408,10 @@ fn legend(area: &Area, chart: &Chart, cut: Option<&str>) -> DrawResult {
     Ok(())
 }
 
-/// Clears `root` and splits it into the plot and the legend panel.
-fn split<'b>(root: &Area<'b>) -> Result<(Area<'b>, Area<'b>), String> {
+/// Clears `root` and splits it into the plot and `chart`'s legend panel.
+fn split<'b>(root: &Area<'b>, chart: &Chart) -> Result<(Area<'b>, Area<'b>), String> {
     root.fill(&WHITE).map_err(text_err)?;
-    Ok(root.split_horizontally(SIZE.0 - LEGEND_WIDTH))
+    Ok(root.split_horizontally(SIZE.0 - chart.legend_width()))
 }
 
 /// The x range, how many labels at most and how to write them.
@@ -384,7 +451,7 @@ where
     Ok(context)
 }
 
-/// Grouped bars: one group per resolution, one bar per method, a whisker
+/// Grouped bars: one group per resolution, one bar per configuration, a whisker
 /// over the repeats' range. `axis` is the y range, the bars' base (its
 /// bottom) and the value above which bars are cut, with their value
 /// written over them.
@@ -400,7 +467,7 @@ where
     Y::CoordDescType: ValueFormatter<f64>,
 {
     let n = resolutions.len();
-    let (area, side) = split(root)?;
+    let (area, side) = split(root, chart)?;
     let label = |x: &f64| {
         let i = x.round();
         match resolutions.get(i as usize) {
@@ -409,17 +476,17 @@ where
         }
     };
     let mut plot = frame(&area, chart, (-0.5..n as f64 - 0.5, n, &label), y_range)?;
-    let width = 0.8 / chart.methods.len().max(1) as f64;
+    let width = 0.8 / chart.configurations.len().max(1) as f64;
     let mut cut = false;
-    for (j, &method) in chart.methods.iter().enumerate() {
-        let c = colour(method);
+    for (j, &configuration) in chart.configurations.iter().enumerate() {
+        let c = chart.colour(configuration);
         let placed: Vec<(f64, (f64, f64, f64))> = resolutions
             .iter()
             .enumerate()
             .filter_map(|(i, &(w, h))| {
-                let row = rows
-                    .iter()
-                    .find(|r| r.method == method && r.width == w && r.height == h)?;
+                let row = rows.iter().find(|r| {
+                    r.configuration() == configuration && r.width == w && r.height == h
+                })?;
                 let value = (chart.value)(row, row.measured()?)?;
                 Some((i as f64 - 0.4 + j as f64 * width, value))
             })
@@ -458,8 +525,8 @@ where
     )
 }
 
-/// One line per method against the number of primary rays, a dot at each
-/// point, cut above `clip`.
+/// One line per configuration against the number of primary rays, a dot
+/// at each point, cut above `clip`.
 fn lines<Y>(root: &Area, chart: &Chart, rows: &[&Row], y_range: Y, clip: f64) -> DrawResult
 where
     Y: AsRangedCoord<Value = f64>,
@@ -467,18 +534,18 @@ where
 {
     let millions = |r: &Row| r.primary_rays as f64 / 1e6;
     let x_max = rows.iter().map(|r| millions(r)).fold(0.0, f64::max);
-    let (area, side) = split(root)?;
+    let (area, side) = split(root, chart)?;
     let x_range = 0.0..x_max.max(1e-6) * 1.05;
     let mut plot = frame(&area, chart, (x_range, 10, &|v| number(*v)), y_range)?;
     let mut cut = false;
-    for &method in chart.methods {
+    for &configuration in chart.configurations {
         let mut points: Vec<(f64, f64)> = rows
             .iter()
-            .filter(|r| r.method == method)
+            .filter(|r| r.configuration() == configuration)
             .filter_map(|r| Some((millions(r), (chart.value)(r, r.measured()?)?.0)))
             .collect();
         points.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let c = colour(method);
+        let c = chart.colour(configuration);
         for piece in clip_line(&points, clip) {
             plot.draw_series(LineSeries::new(piece, c.stroke_width(2)))
                 .map_err(text_err)?;
@@ -498,6 +565,21 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stages_shade_their_methods_colour_apart() {
+        for method in MethodName::all() {
+            assert_eq!(colour(method, 0), method_colour(method));
+            let colours: Vec<RGBColor> = (0..ShadowKind::all().len())
+                .map(|stage| colour(method, stage))
+                .collect();
+            for (i, a) in colours.iter().enumerate() {
+                for b in &colours[i + 1..] {
+                    assert_ne!(a, b, "{method}: stage {i} and a later one");
+                }
+            }
+        }
+    }
 
     #[test]
     fn slugs_are_file_names() {

@@ -1,14 +1,19 @@
 //! The tables of a benchmark run: `results.csv` and `results.json` (one row
-//! per cell, the same columns in both, the JSON with every counter and the
-//! structure report besides) and `report.md` (per scene: time by method and
+//! per cell, the same columns in both, the method and the shadow stage
+//! (`shadows`) among them, the JSON with every counter and the structure
+//! report besides) and `report.md` (per scene: time by configuration and
 //! resolution, ratios to the fastest, the phases, counters per primary ray,
 //! the structures, and the cells skipped with why).
+//!
+//! A configuration is a (method, shadow stage) pair ([`Configuration`]):
+//! each has a line of its own in every table, labelled by its method alone
+//! when the run has one stage.
 //!
 //! Invariant: every column but the times is the same for two runs of the
 //! same matrix on the same source; rows keep the order the cells ran in.
 
 use super::{
-    method_label, paper_name, BenchError, BenchResults, Measurement, Meta, Outcome, Row, Spread,
+    paper_name, BenchError, BenchResults, Configuration, Measurement, Meta, Outcome, Row, Spread,
     PAPER_MAX_OBJECTS,
 };
 use crate::stats::{BeamCounters, TraceStats};
@@ -152,6 +157,7 @@ pub fn columns(meta: &Meta, row: &Row) -> Vec<(String, Value)> {
         ("primary".into(), json!(row.method.primary.name())),
         ("accel".into(), json!(row.method.accel.name())),
         ("paper_name".into(), json!(paper_name(row.method))),
+        ("shadows".into(), json!(row.shadows.name())),
         ("width".into(), json!(row.width)),
         ("height".into(), json!(row.height)),
         ("spp".into(), json!(row.spp)),
@@ -320,19 +326,38 @@ fn table(out: &mut String, heading: &[String], rows: &[Vec<String>]) {
     out.push('\n');
 }
 
-/// A table with a row per method: `cells` gives a row's cells after the
-/// method's name, or `None` to leave the row out.
-fn method_table(
+/// The heading of the first column, naming a line's configuration: its
+/// method, and its shadow stage with `several_stages`.
+fn first_heading(several_stages: bool) -> String {
+    match several_stages {
+        false => "method".into(),
+        true => "method, shadow stage".into(),
+    }
+}
+
+/// What a line of the tables is: a method, or with `several_stages` a
+/// configuration (method and shadow stage).
+fn noun(several_stages: bool) -> &'static str {
+    match several_stages {
+        false => "method",
+        true => "configuration",
+    }
+}
+
+/// A table with a row per configuration: `cells` gives a row's cells after
+/// the configuration's label, or `None` to leave the row out.
+fn configuration_table(
     out: &mut String,
     caption: &str,
     columns: &[&str],
     rows: &[&Row],
+    several_stages: bool,
     cells: &dyn Fn(&Row, &Measurement) -> Option<Vec<String>>,
 ) {
     let body: Vec<Vec<String>> = rows
         .iter()
         .filter_map(|row| {
-            let mut line = vec![method_label(row.method)];
+            let mut line = vec![row.configuration().label(several_stages)];
             line.extend(cells(row, row.measured()?)?);
             Some(line)
         })
@@ -341,7 +366,7 @@ fn method_table(
         return;
     }
     let _ = writeln!(out, "{caption}\n");
-    let mut heading = vec!["method".to_string()];
+    let mut heading = vec![first_heading(several_stages)];
     heading.extend(columns.iter().map(|c| c.to_string()));
     table(out, &heading, &body);
 }
@@ -378,12 +403,18 @@ pub fn markdown(results: &BenchResults) -> String {
     } else {
         format!("at most {} objects per leaf", meta.octree_max_objects)
     };
+    let stages: Vec<&str> = meta.shadows.iter().map(|s| s.name()).collect();
+    let stages = match stages.len() {
+        1 => format!("shadow rays: {}", stages[0]),
+        _ => format!(
+            "shadow stages compared, each cell run with each: {}",
+            stages.join(", ")
+        ),
+    };
     let _ = writeln!(
         out,
-        "- octree rule: {rule}, depth at most {}; rays at most {} deep; shadow rays: {}\n",
-        meta.octree_max_depth,
-        meta.max_depth,
-        meta.shadows.name()
+        "- octree rule: {rule}, depth at most {}; rays at most {} deep; {stages}\n",
+        meta.octree_max_depth, meta.max_depth,
     );
     for (scene, objects) in results.scenes() {
         for spp in results.spps() {
@@ -399,7 +430,9 @@ pub fn markdown(results: &BenchResults) -> String {
                 .filter_map(|r| match &r.outcome {
                     Outcome::Skipped(reason) => Some(format!(
                         "- {} at {}x{}: {reason}",
-                        r.method, r.width, r.height
+                        r.configuration().name(results.several_stages()),
+                        r.width,
+                        r.height
                     )),
                     Outcome::Measured(_) => None,
                 })
@@ -412,49 +445,51 @@ pub fn markdown(results: &BenchResults) -> String {
     out
 }
 
-/// Time by method and resolution, and the same over the fastest method's.
+/// Time by configuration and resolution, and the same over the fastest
+/// configuration's.
 fn time_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
     let resolutions = results.resolutions();
-    let find = |method, (w, h): (u32, u32)| {
+    let several = results.several_stages();
+    let find = |configuration: Configuration, (w, h): (u32, u32)| {
         rows.iter()
-            .find(|r| r.method == method && r.width == w && r.height == h)
+            .find(|r| r.configuration() == configuration && r.width == w && r.height == h)
     };
-    let time_of = |method, res| {
-        find(method, res)
+    let time_of = |configuration, res| {
+        find(configuration, res)
             .and_then(|r| r.measured())
             .map(|m| m.time().median)
     };
-    let methods = results.methods();
+    let configurations = results.configurations();
     let fastest: Vec<Option<f64>> = resolutions
         .iter()
         .map(|&res| {
-            methods
+            configurations
                 .iter()
-                .filter_map(|&a| time_of(a, res))
+                .filter_map(|&c| time_of(c, res))
                 .min_by(f64::total_cmp)
         })
         .collect();
-    let mut heading = vec!["method".to_string()];
+    let mut heading = vec![first_heading(several)];
     heading.extend(resolutions.iter().map(|(w, h)| format!("{w}x{h}")));
     let ratio_heading = heading.clone();
     heading.push("slope (s per million rays)".into());
     let mut times = Vec::new();
     let mut ratios = Vec::new();
-    for &method in &methods {
-        let mut t = vec![method_label(method)];
-        let mut r = vec![method_label(method)];
+    for &configuration in &configurations {
+        let mut t = vec![configuration.label(several)];
+        let mut r = vec![configuration.label(several)];
         let points: Vec<(f64, f64)> = rows
             .iter()
-            .filter(|row| row.method == method)
+            .filter(|row| row.configuration() == configuration)
             .filter_map(|row| Some((row.primary_rays as f64 / 1e6, row.measured()?.time().median)))
             .collect();
         for (&res, fastest) in resolutions.iter().zip(&fastest) {
-            t.push(match find(method, res).map(|row| row.measured()) {
+            t.push(match find(configuration, res).map(|row| row.measured()) {
                 None => String::new(),
                 Some(None) => "skipped".into(),
                 Some(Some(m)) => seconds(m.time().median),
             });
-            r.push(match (time_of(method, res), fastest) {
+            r.push(match (time_of(configuration, res), fastest) {
                 (Some(x), Some(f)) => format!("{:.2}", x / f),
                 _ => String::new(),
             });
@@ -473,7 +508,11 @@ fn time_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
         "{what}; the slope is the least-squares fit of time against primary rays:\n"
     );
     table(out, &heading, &times);
-    let _ = writeln!(out, "Time over the fastest method's at each resolution:\n");
+    let _ = writeln!(
+        out,
+        "Time over the fastest {}'s at each resolution:\n",
+        noun(several)
+    );
     table(out, &ratio_heading, &ratios);
 }
 
@@ -490,21 +529,26 @@ fn slope(points: &[(f64, f64)]) -> Option<f64> {
 }
 
 /// Phases, counters per primary ray, the beam tracer's counters and the
-/// structures, each method at the largest resolution where it was measured.
+/// structures, each configuration at the largest resolution where it was
+/// measured.
 fn largest_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
+    let several = results.several_stages();
     let largest: Vec<&Row> = results
-        .methods()
+        .configurations()
         .into_iter()
-        .filter_map(|a| {
+        .filter_map(|c| {
             rows.iter()
-                .filter(|r| r.method == a && r.measured().is_some())
+                .filter(|r| r.configuration() == c && r.measured().is_some())
                 .max_by_key(|r| r.primary_rays)
                 .copied()
         })
         .collect();
-    method_table(
+    configuration_table(
         out,
-        "Phases (s) and primary-visibility throughput, each method at the largest resolution where it was measured:",
+        &format!(
+            "Phases (s) and primary-visibility throughput, each {} at the largest resolution where it was measured:",
+            noun(several)
+        ),
         &[
             "resolution",
             "build",
@@ -516,6 +560,7 @@ fn largest_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
             "primary rays/s (millions)",
         ],
         &largest,
+        several,
         &|row, m| {
             Some(vec![
                 format!("{}x{}", row.width, row.height),
@@ -541,7 +586,7 @@ fn largest_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
             .collect();
         let mut columns: Vec<&str> = used.iter().map(|p| p.heading).collect();
         columns.extend(extra.iter().map(String::as_str));
-        method_table(out, caption, &columns, &largest, &|row, m| {
+        configuration_table(out, caption, &columns, &largest, several, &|row, m| {
             if used.iter().all(|p| (p.count)(&m.stats) == 0) {
                 return None;
             }
@@ -575,14 +620,21 @@ fn largest_tables(out: &mut String, results: &BenchResults, rows: &[&Row]) {
     );
     let structure: Vec<String> = STRUCTURE.iter().map(|k| k.replace('_', " ")).collect();
     let structure: Vec<&str> = structure.iter().map(String::as_str).collect();
-    method_table(out, "Structures:", &structure, &largest, &|_, m| {
-        Some(
-            STRUCTURE
-                .iter()
-                .map(|k| m.structure.get(*k).map_or(String::new(), |v| v.to_string()))
-                .collect(),
-        )
-    });
+    configuration_table(
+        out,
+        "Structures:",
+        &structure,
+        &largest,
+        several,
+        &|_, m| {
+            Some(
+                STRUCTURE
+                    .iter()
+                    .map(|k| m.structure.get(*k).map_or(String::new(), |v| v.to_string()))
+                    .collect(),
+            )
+        },
+    );
 }
 
 #[cfg(test)]

@@ -11,9 +11,11 @@ pub mod image;
 pub mod region;
 pub mod shadows;
 pub mod show;
+pub mod wavefront;
 pub mod whitted;
 
 use crate::accel::light_buffer::LightBuffer;
+use crate::accel::shadow_beam::BeamScratch;
 use crate::accel::{Accelerator, Hit};
 use crate::limits::{self, LimitError, MemoryLimit};
 use crate::math::Vec3;
@@ -24,8 +26,9 @@ use crate::visibility::{PrimaryVisibility, SampleTrace};
 use image::Image;
 use rayon::prelude::*;
 use region::{Region, RegionError};
-use shadows::{ShadowKind, Shadows};
+use shadows::{ShadowKind, ShadowStructures, Shadows};
 use std::time::Instant;
+use wavefront::ShadingOrder;
 use whitted::Whitted;
 
 /// How to render.
@@ -49,6 +52,8 @@ pub struct RenderSettings {
     pub region: Option<Region>,
     /// How shadow rays are answered.
     pub shadows: ShadowKind,
+    /// The order hits are shaded in.
+    pub shading: ShadingOrder,
 }
 
 impl RenderSettings {
@@ -65,6 +70,7 @@ impl RenderSettings {
             time_phases: false,
             region: None,
             shadows: ShadowKind::default(),
+            shading: ShadingOrder::default(),
         }
     }
 
@@ -160,10 +166,13 @@ pub struct RenderOutput {
     pub primary_seconds: f64,
     /// Shading, the shadow stage's set-up included.
     pub shading_seconds: f64,
-    /// Building the shadow stage's light buffers (`light-buffer`).
-    pub light_buffer_seconds: f64,
-    /// Their structure reports, one per light.
+    /// Building the shadow stage's structures (light buffers, the shadow
+    /// beams' octree).
+    pub shadow_setup_seconds: f64,
+    /// The light buffers' structure reports, one per light.
     pub light_buffers: Vec<serde_json::Value>,
+    /// The shadow beams' octree's report (`beam`).
+    pub shadow_beams: Option<serde_json::Value>,
 }
 
 /// A tile with the first hit of each of its samples, in the tile's sample
@@ -310,11 +319,11 @@ pub fn render(
     let primary_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let buffers = shadows::light_buffers(settings.shadows, scene);
-    let light_buffer_seconds = start.elapsed().as_secs_f64();
-    let shader = Whitted::new(scene, accel, settings.max_depth, &buffers);
+    let structures = ShadowStructures::build(settings.shadows, scene);
+    let shadow_setup_seconds = start.elapsed().as_secs_f64();
+    let shader = Whitted::new(scene, accel, settings.max_depth);
     if settings.show == Some(show::Show::ShadowCost) {
-        stats += charge_shadow_work(&shader, settings, &grid, &mut tiles);
+        stats += charge_shadow_work(&shader, &structures, settings, &grid, &mut tiles);
     }
     let in_region = |&(a, b): &(u32, u32)| region.contains(a / k, b / k);
     let image = match settings.show {
@@ -341,9 +350,17 @@ pub fn render(
         None => {
             let shaded: Vec<(Tile, Vec<Vec3>, TraceStats)> = tiles
                 .into_par_iter()
-                .map(|t| {
-                    let (colours, tile_stats) =
-                        shade_tile(&shader, settings, &grid, &t.tile, &t.hits, in_region, None);
+                .map_init(BeamScratch::default, |scratch, t| {
+                    let (colours, tile_stats) = shade_tile(
+                        &shader,
+                        &structures,
+                        settings,
+                        &grid,
+                        (&t.tile, &t.hits),
+                        in_region,
+                        None,
+                        scratch,
+                    );
                     progress();
                     (t.tile, colours, tile_stats)
                 })
@@ -351,7 +368,9 @@ pub fn render(
             let colours = shaded
                 .into_iter()
                 .map(|(tile, colours, tile_stats)| {
-                    stats += tile_stats;
+                    if region.owns(&tile, k) {
+                        stats += tile_stats;
+                    }
                     (tile, colours)
                 })
                 .collect();
@@ -364,67 +383,99 @@ pub fn render(
         stats,
         primary_seconds,
         shading_seconds: start.elapsed().as_secs_f64(),
-        light_buffer_seconds,
-        light_buffers: buffers.iter().map(LightBuffer::structure).collect(),
+        shadow_setup_seconds,
+        light_buffers: structures
+            .light_buffers
+            .iter()
+            .map(LightBuffer::structure)
+            .collect(),
+        shadow_beams: structures.beams.as_ref().map(|b| b.structure()),
     })
 }
 
-/// Shades every sample of `tile` (whose first hits are `hits`) in sample
-/// order, with one shadow stage state for the tile: a tile cut by a region
-/// is shaded whole all the same, so that the shadow cache sees the samples
-/// it sees in the whole render. Returns the colours of the samples `keep`
-/// accepts, in order, and their shading counters; with `costs`, writes
-/// each sample's shadow work (intersection tests plus traversal steps of
-/// its shadow rays, at every depth) into its trace.
+/// Shades every sample of `tile` (whose first hits are `hits`) in
+/// `settings.shading`'s order, with one shadow stage state for the tile: a
+/// tile cut by a region is shaded whole all the same, so that the shadow
+/// cache sees the samples it sees in the whole render. Returns the colours
+/// of the samples `keep` accepts, in order, and their shading counters;
+/// with `costs`, writes each sample's shadow work (intersection tests plus
+/// traversal steps of its shadow rays, at every depth) into its trace;
+/// shadow beams work in the thread's `scratch`.
+#[allow(clippy::too_many_arguments)]
 fn shade_tile(
     shader: &Whitted,
+    structures: &ShadowStructures,
     settings: &RenderSettings,
     grid: &SampleGrid,
-    tile: &Tile,
-    hits: &[Option<Hit>],
+    (tile, hits): (&Tile, &[Option<Hit>]),
     keep: impl Fn(&(u32, u32)) -> bool,
     mut costs: Option<&mut [SampleTrace]>,
+    scratch: &mut BeamScratch,
 ) -> (Vec<Vec3>, TraceStats) {
-    let mut kept = TraceStats::new(settings.time_phases);
-    let mut dropped = TraceStats::new(settings.time_phases);
     let lights = shader.scene.lights.len();
-    let mut shadows = Shadows::new(
-        settings.shadows,
-        shader.light_buffers,
-        lights,
-        settings.max_depth,
-    );
-    let mut colours = Vec::new();
-    for (slot, (cell, &hit)) in tile.cells().zip(hits).enumerate() {
-        let inside = keep(&cell);
-        let stats = if inside { &mut kept } else { &mut dropped };
-        let before = stats.shadow;
-        let colour = shader.shade_primary(&grid.ray(cell.0, cell.1), hit, &mut shadows, stats);
-        if let Some(costs) = costs.as_deref_mut() {
-            let work = (stats.shadow.intersection_tests - before.intersection_tests)
-                + (stats.shadow.traversal_steps - before.traversal_steps);
-            costs[slot].cost = work.min(u32::MAX as u64) as u32;
-        }
-        if inside {
-            colours.push(colour);
-        }
+    let kind = settings.shadows;
+    let mut shadows = Shadows::new(kind, structures, lights, settings.max_depth)
+        .with_scratch(std::mem::take(scratch));
+    let rays = || tile.cells().map(|(a, b)| grid.ray(a, b));
+    let mut stats = TraceStats::new(settings.time_phases);
+    if let Some(costs) = costs.as_deref_mut() {
+        costs.iter_mut().for_each(|trace| trace.cost = 0);
     }
-    (colours, kept)
+    let colours = match settings.shading {
+        ShadingOrder::Wavefront => {
+            wavefront::shade_tile(shader, &mut shadows, rays(), hits, &mut stats, costs)
+        }
+        ShadingOrder::DepthFirst => rays()
+            .zip(hits)
+            .enumerate()
+            .map(|(slot, (ray, &hit))| {
+                let before = stats.shadow;
+                let colour = shader.shade_primary(&ray, hit, &mut shadows, &mut stats);
+                if let Some(costs) = costs.as_deref_mut() {
+                    let work = (stats.shadow.intersection_tests - before.intersection_tests)
+                        + (stats.shadow.traversal_steps - before.traversal_steps);
+                    costs[slot].cost = work.min(u32::MAX as u64) as u32;
+                }
+                colour
+            })
+            .collect(),
+    };
+    *scratch = shadows.into_scratch();
+    // The counters are the whole tile's; the colours the region's.
+    let kept = tile
+        .cells()
+        .zip(colours)
+        .filter(|(cell, _)| keep(cell))
+        .map(|(_, colour)| colour)
+        .collect();
+    (kept, stats)
 }
 
 /// For `--show shadow-cost`: shades every sample of `tiles`, charging its
 /// shadow work to its trace's cost; returns the counters of the shading.
 fn charge_shadow_work(
     shader: &Whitted,
+    structures: &ShadowStructures,
     settings: &RenderSettings,
     grid: &SampleGrid,
     tiles: &mut [TileHits],
 ) -> TraceStats {
     tiles
         .par_iter_mut()
-        .map(|t| {
+        .map_init(BeamScratch::default, |scratch, t| {
             let costs = Some(t.traces.as_mut_slice());
-            shade_tile(shader, settings, grid, &t.tile, &t.hits, |_| true, costs).1
+            let tile = (&t.tile, t.hits.as_slice());
+            shade_tile(
+                shader,
+                structures,
+                settings,
+                grid,
+                tile,
+                |_| true,
+                costs,
+                scratch,
+            )
+            .1
         })
         .reduce(TraceStats::default, |mut total, s| {
             total += s;

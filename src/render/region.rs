@@ -12,10 +12,10 @@
 //! rays it sees in the whole render), and shades each of them whole too (so
 //! that the shadow cache, which lives for a tile, sees the samples it sees
 //! in the whole render), keeping the colours of the region's pixels. A
-//! tile's primary counters go to the region holding the tile's first
-//! (top-left) pixel, a sample's shading counters to the region holding its
-//! pixel: so the counters of parts that cover the image once sum to the
-//! whole render's.
+//! tile's counters, of primary visibility and of shading (a shadow beam's
+//! work is the whole tile's), go to the region holding the tile's first
+//! (top-left) pixel: so the counters of parts that cover the image once
+//! sum to the whole render's.
 
 use crate::limits;
 use crate::sampling::Tile;

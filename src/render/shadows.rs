@@ -17,6 +17,11 @@
 //!   accelerator: the objects listed in the direction cell of the segment,
 //!   nearest the light first. The buffers are built once per render, in
 //!   the shading phase, one per light.
+//! - `beam`: shadow beams through an octree ([`ShadowBeams`]): the
+//!   segments of a batch (a tile's, toward one light, at one depth) traced
+//!   together from the light; parts of a batch too small for a beam, and
+//!   single segments (depth-first shading), go ray by ray through the
+//!   accelerator.
 //!
 //! Invariant: every answer is the segment's own ray's, exactly: a cached
 //! object is tested with the same [`Primitive::intersect`] on the same ray
@@ -27,9 +32,10 @@
 //! answer is exact by its own invariant (see there).
 
 use crate::accel::light_buffer::LightBuffer;
+use crate::accel::shadow_beam::{BeamScratch, ShadowBeams};
 use crate::accel::{Accelerator, UNNAMED};
 use crate::geometry::Primitive;
-use crate::math::Ray;
+use crate::math::{Ray, Vec3};
 use crate::scene::Scene;
 use crate::stats::TraceStats;
 use rayon::prelude::*;
@@ -48,12 +54,19 @@ pub enum ShadowKind {
     #[value(name = "light-buffer")]
     #[serde(rename = "light-buffer")]
     LightBuffer,
+    /// A batch's segments traced together as shadow beams.
+    Beam,
 }
 
 impl ShadowKind {
     /// Every stage.
-    pub fn all() -> [ShadowKind; 3] {
-        [ShadowKind::Rays, ShadowKind::Cache, ShadowKind::LightBuffer]
+    pub fn all() -> [ShadowKind; 4] {
+        [
+            ShadowKind::Rays,
+            ShadowKind::Cache,
+            ShadowKind::LightBuffer,
+            ShadowKind::Beam,
+        ]
     }
 
     pub fn name(self) -> &'static str {
@@ -61,6 +74,7 @@ impl ShadowKind {
             ShadowKind::Rays => "rays",
             ShadowKind::Cache => "cache",
             ShadowKind::LightBuffer => "light-buffer",
+            ShadowKind::Beam => "beam",
         }
     }
 }
@@ -68,6 +82,34 @@ impl ShadowKind {
 /// The most the light buffers of one render may hold, in bytes, by
 /// [`LightBuffer::max_bytes`].
 pub const LIGHT_BUFFER_BYTES: usize = 1 << 30;
+
+/// The structures a shadow stage answers from, built once per render.
+#[derive(Default)]
+pub struct ShadowStructures {
+    /// `light-buffer`'s light buffers (empty for the other stages).
+    pub light_buffers: Vec<LightBuffer>,
+    /// `beam`'s octree.
+    pub beams: Option<ShadowBeams>,
+}
+
+impl ShadowStructures {
+    /// What `kind` answers from over `scene`: [`light_buffers`], or the
+    /// shadow beams' octree.
+    pub fn build(kind: ShadowKind, scene: &Scene) -> ShadowStructures {
+        ShadowStructures {
+            light_buffers: light_buffers(kind, scene),
+            beams: (kind == ShadowKind::Beam).then(|| ShadowBeams::new(&scene.objects)),
+        }
+    }
+
+    /// The light buffers made of `buffers`, and nothing else.
+    pub fn of_light_buffers(buffers: Vec<LightBuffer>) -> ShadowStructures {
+        ShadowStructures {
+            light_buffers: buffers,
+            beams: None,
+        }
+    }
+}
 
 /// The light buffers `kind` asks for: for `light-buffer`, one per light of
 /// `scene` (built in parallel), as many lights, in file order, as fit in
@@ -83,7 +125,27 @@ pub fn light_buffers(kind: ShadowKind, scene: &Scene) -> Vec<LightBuffer> {
                 .map(|light| LightBuffer::new(&scene.objects, light.position))
                 .collect()
         }
-        ShadowKind::Rays | ShadowKind::Cache => Vec::new(),
+        ShadowKind::Rays | ShadowKind::Cache | ShadowKind::Beam => Vec::new(),
+    }
+}
+
+/// A batch of shadow segments toward one light, with their answers and
+/// each one's work (intersection tests plus traversal steps charged to it).
+#[derive(Default)]
+pub struct ShadowBatch {
+    pub segments: Vec<Ray>,
+    pub blocked: Vec<bool>,
+    pub work: Vec<u32>,
+    handed: Vec<u32>,
+}
+
+impl ShadowBatch {
+    pub fn clear(&mut self) {
+        self.segments.clear();
+    }
+
+    pub fn push(&mut self, segment: Ray) {
+        self.segments.push(segment);
     }
 }
 
@@ -96,6 +158,9 @@ pub struct Shadows<'a> {
     /// The light buffer of each light that has one (`light-buffer`: the
     /// first lights; empty otherwise).
     buffers: &'a [LightBuffer],
+    /// `beam`'s octree, and its working memory.
+    beams: Option<&'a ShadowBeams>,
+    scratch: BeamScratch,
     /// The last occluder of light `l` at depth `d` at `d * lights + l`.
     last: Vec<u32>,
     lights: usize,
@@ -103,23 +168,109 @@ pub struct Shadows<'a> {
 
 impl<'a> Shadows<'a> {
     /// An empty cache for `lights` lights and rays up to `max_depth` deep,
-    /// with the lights' `buffers` for `light-buffer`.
+    /// answering from `structures` (built for `kind`).
     pub fn new(
         kind: ShadowKind,
-        buffers: &'a [LightBuffer],
+        structures: &'a ShadowStructures,
         lights: usize,
         max_depth: u32,
     ) -> Shadows<'a> {
         let entries = match kind {
-            ShadowKind::Rays => 0,
+            ShadowKind::Rays | ShadowKind::Beam => 0,
             ShadowKind::Cache | ShadowKind::LightBuffer => lights * max_depth as usize,
         };
         Shadows {
             kind,
-            buffers,
+            buffers: &structures.light_buffers,
+            beams: structures.beams.as_ref(),
+            scratch: BeamScratch::default(),
             last: vec![EMPTY; entries],
             lights,
         }
+    }
+
+    /// The same, with the working memory of an earlier tile's beams (kept
+    /// per thread: it holds a stamp per object).
+    pub fn with_scratch(self, scratch: BeamScratch) -> Shadows<'a> {
+        Shadows { scratch, ..self }
+    }
+
+    /// The beams' working memory, for the next tile.
+    pub fn into_scratch(self) -> BeamScratch {
+        self.scratch
+    }
+
+    /// Answers `batch`, segments from points of rays of depth `depth`
+    /// toward light `light` (at `position`), into `batch.blocked`, with
+    /// each segment's work; counts the rays and the work. The answers, the
+    /// counts of rays and blocked ones, and (for every stage but `beam`)
+    /// every counter are those of asking [`Shadows::occluded`] segment by
+    /// segment in batch order.
+    #[allow(clippy::too_many_arguments)]
+    pub fn answer(
+        &mut self,
+        accel: &dyn Accelerator,
+        objects: &[Primitive],
+        light: usize,
+        position: Vec3,
+        depth: u32,
+        batch: &mut ShadowBatch,
+        stats: &mut TraceStats,
+    ) {
+        let n = batch.segments.len();
+        batch.blocked.clear();
+        batch.blocked.resize(n, false);
+        batch.work.clear();
+        batch.work.resize(n, 0);
+        let Some(beams) = self.beams.filter(|_| self.kind == ShadowKind::Beam) else {
+            for i in 0..n {
+                self.answer_one(accel, objects, light, depth, batch, i, stats);
+            }
+            return;
+        };
+        let start = stats.time_phases.then(Instant::now);
+        batch.handed.clear();
+        let tally = beams.answer(
+            objects,
+            position,
+            &batch.segments,
+            &mut batch.blocked,
+            &mut batch.work,
+            &mut batch.handed,
+            &mut self.scratch,
+            &mut stats.shadow,
+        );
+        stats.shadow_beams += tally.beams;
+        stats.shadow_handed_over += tally.handed_over;
+        stats.shadow.rays += (n - batch.handed.len()) as u64;
+        stats.shadow_blocked += batch.blocked.iter().filter(|&&b| b).count() as u64;
+        if let Some(start) = start {
+            stats.shadow_nanos += start.elapsed().as_nanos() as u64;
+        }
+        let handed = std::mem::take(&mut batch.handed);
+        for &i in &handed {
+            self.answer_one(accel, objects, light, depth, batch, i as usize, stats);
+        }
+        batch.handed = handed;
+    }
+
+    /// Answers segment `i` of `batch` by [`Shadows::occluded`], with its work.
+    #[allow(clippy::too_many_arguments)]
+    fn answer_one(
+        &mut self,
+        accel: &dyn Accelerator,
+        objects: &[Primitive],
+        light: usize,
+        depth: u32,
+        batch: &mut ShadowBatch,
+        i: usize,
+        stats: &mut TraceStats,
+    ) {
+        let work = |s: &TraceStats| s.shadow.intersection_tests + s.shadow.traversal_steps;
+        let before = work(stats);
+        let segment = &batch.segments[i];
+        batch.blocked[i] = self.occluded(accel, objects, segment, light, depth, stats);
+        batch.work[i] = (work(stats) - before).min(u32::MAX as u64) as u32;
     }
 
     /// Whether `segment`, from a point of a ray of depth `depth` (from 1)
@@ -136,7 +287,7 @@ impl<'a> Shadows<'a> {
         let start = stats.time_phases.then(Instant::now);
         stats.shadow.rays += 1;
         let blocked = match self.kind {
-            ShadowKind::Rays => accel.occluded(segment, &mut stats.shadow),
+            ShadowKind::Rays | ShadowKind::Beam => accel.occluded(segment, &mut stats.shadow),
             ShadowKind::Cache | ShadowKind::LightBuffer => {
                 let entry = &mut self.last[(depth as usize - 1) * self.lights + light];
                 let cached = *entry != EMPTY && {

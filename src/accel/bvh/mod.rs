@@ -52,7 +52,7 @@ use std::fmt;
 /// last place (about `1e-16` relative) of coordinates as large as a ray's
 /// origin, so the padding holds for ray origins up to about a million scene
 /// scales from the scene.
-const PADDING: f64 = 1e-9;
+pub(crate) const PADDING: f64 = 1e-9;
 
 /// Cost of one ray–box test in the cost model, the unit.
 const BOX_TEST_COST: f64 = 1.0;
