@@ -28,7 +28,7 @@ use rayon::prelude::*;
 use region::{Region, RegionError};
 use shadows::{ShadowKind, ShadowStructures, Shadows};
 use std::time::Instant;
-use wavefront::ShadingOrder;
+use wavefront::{ShadingOrder, Wavefront};
 use whitted::Whitted;
 
 /// How to render.
@@ -350,7 +350,7 @@ pub fn render(
         None => {
             let shaded: Vec<(Tile, Vec<Vec3>, TraceStats)> = tiles
                 .into_par_iter()
-                .map_init(BeamScratch::default, |scratch, t| {
+                .map_init(TileScratch::default, |scratch, t| {
                     let (colours, tile_stats) = shade_tile(
                         &shader,
                         &structures,
@@ -402,20 +402,20 @@ pub fn render(
 /// traversal steps of its shadow rays, at every depth) into its trace;
 /// shadow beams work in the thread's `scratch`.
 #[allow(clippy::too_many_arguments)]
-fn shade_tile(
-    shader: &Whitted,
+fn shade_tile<'s>(
+    shader: &Whitted<'s>,
     structures: &ShadowStructures,
     settings: &RenderSettings,
     grid: &SampleGrid,
     (tile, hits): (&Tile, &[Option<Hit>]),
     keep: impl Fn(&(u32, u32)) -> bool,
     mut costs: Option<&mut [SampleTrace]>,
-    scratch: &mut BeamScratch,
+    scratch: &mut TileScratch<'s>,
 ) -> (Vec<Vec3>, TraceStats) {
     let lights = shader.scene.lights.len();
     let kind = settings.shadows;
     let mut shadows = Shadows::new(kind, structures, lights, settings.max_depth)
-        .with_scratch(std::mem::take(scratch));
+        .with_scratch(std::mem::take(&mut scratch.beams));
     let rays = || tile.cells().map(|(a, b)| grid.ray(a, b));
     let mut stats = TraceStats::new(settings.time_phases);
     if let Some(costs) = costs.as_deref_mut() {
@@ -423,7 +423,8 @@ fn shade_tile(
     }
     let colours = match settings.shading {
         ShadingOrder::Wavefront => {
-            wavefront::shade_tile(shader, &mut shadows, rays(), hits, &mut stats, costs)
+            let wavefront = &mut scratch.wavefront;
+            wavefront.shade_tile(shader, &mut shadows, rays(), hits, &mut stats, costs)
         }
         ShadingOrder::DepthFirst => rays()
             .zip(hits)
@@ -440,7 +441,7 @@ fn shade_tile(
             })
             .collect(),
     };
-    *scratch = shadows.into_scratch();
+    scratch.beams = shadows.into_scratch();
     // The counters are the whole tile's; the colours the region's.
     let kept = tile
         .cells()
@@ -449,6 +450,13 @@ fn shade_tile(
         .map(|(_, colour)| colour)
         .collect();
     (kept, stats)
+}
+
+/// The working memory of a thread's shading, kept from tile to tile.
+#[derive(Default)]
+struct TileScratch<'s> {
+    beams: BeamScratch,
+    wavefront: Wavefront<'s>,
 }
 
 /// For `--show shadow-cost`: shades every sample of `tiles`, charging its
@@ -462,7 +470,7 @@ fn charge_shadow_work(
 ) -> TraceStats {
     tiles
         .par_iter_mut()
-        .map_init(BeamScratch::default, |scratch, t| {
+        .map_init(TileScratch::default, |scratch, t| {
             let costs = Some(t.traces.as_mut_slice());
             let tile = (&t.tile, t.hits.as_slice());
             shade_tile(

@@ -52,97 +52,104 @@ struct Shaded<'a> {
     children: [(u32, f64); 2],
 }
 
-/// Shades the samples whose primary rays are `rays` and first hits
-/// `hits`, breadth first; returns their colours in order. With `costs`,
-/// adds each sample's shadow work (at every depth) to its trace's cost.
-pub fn shade_tile(
-    shader: &Whitted,
-    shadows: &mut Shadows,
-    rays: impl Iterator<Item = Ray>,
-    hits: &[Option<Hit>],
-    stats: &mut TraceStats,
-    mut costs: Option<&mut [SampleTrace]>,
-) -> Vec<Vec3> {
-    let scene = shader.scene;
-    let shaded = |ray: &Ray, hit: Option<Hit>, sample: u32| Shaded {
-        surface: hit.map(|h| shader.surface(ray, h)),
-        colour: if hit.is_some() {
-            Vec3::ZERO
-        } else {
-            scene.background
-        },
-        sample,
-        children: [(NONE, 0.0); 2],
-    };
-    let mut wave: Vec<Shaded> = rays
-        .zip(hits)
-        .enumerate()
-        .map(|(i, (ray, &hit))| shaded(&ray, hit, i as u32))
-        .collect();
-    let mut batch = ShadowBatch::default();
-    let mut owners: Vec<(usize, ToLight)> = Vec::new();
-    let (mut start, mut depth) = (0, 1);
-    while start < wave.len() {
-        let end = wave.len();
-        for (index, light) in scene.lights.iter().enumerate() {
-            batch.clear();
-            owners.clear();
-            for (j, ray) in wave.iter().enumerate().take(end).skip(start) {
-                let segment = ray.surface.and_then(|s| shader.shadow_segment(&s, light));
-                if let Some(to_light) = segment {
-                    batch.push(to_light.segment);
-                    owners.push((j, to_light));
+/// The buffers of a thread's wavefronts, kept from tile to tile.
+#[derive(Default)]
+pub struct Wavefront<'a> {
+    wave: Vec<Shaded<'a>>,
+    batch: ShadowBatch,
+    owners: Vec<(usize, ToLight)>,
+}
+
+impl<'a> Wavefront<'a> {
+    /// Shades the samples whose primary rays are `rays` and first hits
+    /// `hits`, breadth first; returns their colours in order. With
+    /// `costs`, adds each sample's shadow work (at every depth) to its
+    /// trace's cost.
+    pub fn shade_tile(
+        &mut self,
+        shader: &Whitted<'a>,
+        shadows: &mut Shadows,
+        rays: impl Iterator<Item = Ray>,
+        hits: &[Option<Hit>],
+        stats: &mut TraceStats,
+        mut costs: Option<&mut [SampleTrace]>,
+    ) -> Vec<Vec3> {
+        let scene = shader.scene;
+        let shaded = |ray: &Ray, hit: Option<Hit>, sample: u32| Shaded {
+            surface: hit.map(|h| shader.surface(ray, h)),
+            colour: if hit.is_some() {
+                Vec3::ZERO
+            } else {
+                scene.background
+            },
+            sample,
+            children: [(NONE, 0.0); 2],
+        };
+        let Wavefront {
+            wave,
+            batch,
+            owners,
+        } = self;
+        wave.clear();
+        wave.extend(
+            rays.zip(hits)
+                .enumerate()
+                .map(|(i, (ray, &hit))| shaded(&ray, hit, i as u32)),
+        );
+        let (mut start, mut depth) = (0, 1);
+        while start < wave.len() {
+            let end = wave.len();
+            for (index, light) in scene.lights.iter().enumerate() {
+                batch.clear();
+                owners.clear();
+                for (j, ray) in wave.iter().enumerate().take(end).skip(start) {
+                    let segment = ray.surface.and_then(|s| shader.shadow_segment(&s, light));
+                    if let Some(to_light) = segment {
+                        batch.push(to_light.segment);
+                        owners.push((j, to_light));
+                    }
+                }
+                if owners.is_empty() {
+                    continue;
+                }
+                let (accel, objects) = (shader.accel, &scene.objects);
+                shadows.answer(accel, objects, index, light.position, depth, batch, stats);
+                for (k, (j, to_light)) in owners.iter().enumerate() {
+                    let ray = &mut wave[*j];
+                    if let Some(costs) = costs.as_deref_mut() {
+                        let cost = &mut costs[ray.sample as usize].cost;
+                        *cost = cost.saturating_add(batch.work[k]);
+                    }
+                    if let (false, Some(surface)) = (batch.blocked[k], &ray.surface) {
+                        shader.add_light(&mut ray.colour, surface, light, to_light);
+                    }
                 }
             }
-            if owners.is_empty() {
-                continue;
-            }
-            let (accel, objects) = (shader.accel, &scene.objects);
-            shadows.answer(
-                accel,
-                objects,
-                index,
-                light.position,
-                depth,
-                &mut batch,
-                stats,
-            );
-            for (k, (j, to_light)) in owners.iter().enumerate() {
-                let ray = &mut wave[*j];
-                if let Some(costs) = costs.as_deref_mut() {
-                    let cost = &mut costs[ray.sample as usize].cost;
-                    *cost = cost.saturating_add(batch.work[k]);
-                }
-                if let (false, Some(surface)) = (batch.blocked[k], &ray.surface) {
-                    shader.add_light(&mut ray.colour, surface, light, to_light);
-                }
-            }
-        }
-        for j in start..end {
-            let Some(surface) = wave[j].surface else {
-                continue;
-            };
-            for (c, secondary) in shader.secondary_rays(&surface, depth).iter().enumerate() {
-                let Some(secondary) = secondary else {
+            for j in start..end {
+                let Some(surface) = wave[j].surface else {
                     continue;
                 };
-                let hit = shader.trace(&secondary.ray, secondary.kind, stats);
-                let child = shaded(&secondary.ray, hit, wave[j].sample);
-                wave[j].children[c] = (wave.len() as u32, secondary.weight);
-                wave.push(child);
+                for (c, secondary) in shader.secondary_rays(&surface, depth).iter().enumerate() {
+                    let Some(secondary) = secondary else {
+                        continue;
+                    };
+                    let hit = shader.trace(&secondary.ray, secondary.kind, stats);
+                    let child = shaded(&secondary.ray, hit, wave[j].sample);
+                    wave[j].children[c] = (wave.len() as u32, secondary.weight);
+                    wave.push(child);
+                }
+            }
+            start = end;
+            depth += 1;
+        }
+        for j in (0..wave.len()).rev() {
+            for (child, weight) in wave[j].children {
+                if child != NONE {
+                    let seen = wave[child as usize].colour;
+                    wave[j].colour += seen * weight;
+                }
             }
         }
-        start = end;
-        depth += 1;
+        wave[..hits.len()].iter().map(|ray| ray.colour).collect()
     }
-    for j in (0..wave.len()).rev() {
-        for (child, weight) in wave[j].children {
-            if child != NONE {
-                let seen = wave[child as usize].colour;
-                wave[j].colour += seen * weight;
-            }
-        }
-    }
-    wave.truncate(hits.len());
-    wave.into_iter().map(|ray| ray.colour).collect()
 }
