@@ -18,6 +18,7 @@ use octobeam::part::merge::{merge, MergeError};
 use octobeam::part::{self, PartError, PartHeader, PartSeconds, RenderRecord};
 use octobeam::render::image::Image;
 use octobeam::render::region::Region;
+use octobeam::render::shadows::ShadowKind;
 use octobeam::render::{RenderOutput, RenderSettings};
 use octobeam::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -215,15 +216,17 @@ fn spd_and_paper_scenes_in_parts() {
     let dir = scratch("spd");
     for name in ["teapot-6", "gears-4"] {
         let scene = common::load_spd(name);
-        let base = settings(40, 33, 4, Some(9), 8);
-        check_cover(
-            &scene,
-            &base,
-            MethodName::DEFAULT,
-            &parts(&base, 4),
-            &dir,
-            name,
-        );
+        // The default shadow stage, and shadow beams, whose work is a
+        // tile's, not a sample's: a tile's counters go to one part.
+        for shadows in [ShadowKind::default(), ShadowKind::Beam] {
+            let base = RenderSettings {
+                shadows,
+                ..settings(40, 33, 4, Some(9), 8)
+            };
+            let what = format!("{name}, shadows {}", shadows.name());
+            let cover = parts(&base, 4);
+            check_cover(&scene, &base, MethodName::DEFAULT, &cover, &dir, &what);
+        }
     }
     let scene = Scene::open(Path::new("paper-cluster"), &Default::default()).unwrap();
     let base = settings(41, 30, 1, None, 16);

@@ -25,6 +25,7 @@ use octobeam::random::SplitMix64;
 use octobeam::render::shadows::{ShadowBatch, ShadowKind, ShadowStructures, Shadows};
 use octobeam::render::wavefront::ShadingOrder;
 use octobeam::render::RenderSettings;
+use octobeam::sampling::SampleGrid;
 use octobeam::scene::generate::random_scene;
 use octobeam::scene::{Camera, Scene};
 use octobeam::stats::{RayCounters, TraceStats};
@@ -67,12 +68,12 @@ fn lights(scene: &Scene, rng: &mut SplitMix64) -> Vec<Vec3> {
 /// primary rays, row by row, then random points of the scene's box.
 fn starts(scene: &Scene, rng: &mut SplitMix64) -> Vec<Vec3> {
     let brute = AccelSpec::Brute.build(&scene.objects);
-    let camera = Camera::new(&scene.view, 24, 18).unwrap();
+    let grid = SampleGrid::new(Camera::new(&scene.view, 24, 18).unwrap(), 1, None);
     let mut counters = RayCounters::default();
     let mut points = Vec::new();
     for y in 0..18 {
         for x in 0..24 {
-            let ray = camera.primary_ray(x as f64 + 0.5, y as f64 + 0.5);
+            let ray = grid.ray(x, y);
             if let Some(hit) = brute.intersect(&ray, &mut counters) {
                 points.push(ray.at(hit.t));
             }
@@ -225,6 +226,23 @@ fn generated_scenes() {
     }
 }
 
+/// Coincident objects (the same sphere four times, the same square three
+/// times, a cone twice) and objects touching along an edge.
+#[test]
+fn coincident_and_touching_objects() {
+    use octobeam::scene::{nff, ParseOptions};
+    let text = format!(
+        "v\nfrom 0 -6 2\nat 0 0 0\nup 0 0 1\nangle 40\nhither 0.01\nresolution 24 18\n\
+         l 3 -4 5\nl -2 2 0.2\nf 0.8 0.6 0.4 0.7 0.3 20 0 1\n{}{}{}\
+         p 4\n1 -1 -1\n3 -1 -1\n3 1 -1\n1 1 -1\n",
+        "s 0 0 0 1\n".repeat(4),
+        "p 4\n-1 -1 -1\n1 -1 -1\n1 1 -1\n-1 1 -1\n".repeat(3),
+        "c 1.5 0 0 0.3 1.5 0 1.5 0.1\n".repeat(2),
+    );
+    let scene = nff::parse(text.as_bytes(), "<coincident>", &ParseOptions::default()).unwrap();
+    check_scene(&scene, "coincident objects");
+}
+
 #[test]
 fn spd_and_paper_scenes() {
     for name in common::SPD_SCENES {
@@ -282,8 +300,10 @@ fn images_are_the_same_with_every_stage_and_order() {
                 assert_eq!(out.stats.shadow.rays, rays.stats.shadow.rays, "{how}");
                 assert_eq!(out.stats.reflected, rays.stats.reflected, "{how}");
                 assert_eq!(out.stats.refracted, rays.stats.refracted, "{how}");
-                if stage == ShadowKind::Cache && tile == 16 {
-                    // The same cache states in either order: the same work.
+                if stage != ShadowKind::Beam && tile == 16 {
+                    // The same cache states in either order: the same work
+                    // (for every stage but the beams, whose batches are the
+                    // wavefront's).
                     let depth_first = settings(stage, ShadingOrder::DepthFirst, 16);
                     let reference =
                         common::render_in_pool(&scene, &depth_first, 1, MethodName::DEFAULT);

@@ -106,7 +106,7 @@ impl LightBuffer {
     /// The light buffer of the light at `light` over `objects`.
     pub fn new(objects: &[Primitive], light: Vec3) -> LightBuffer {
         let boxes = reference_boxes(objects);
-        let scale = scale(&boxes, light);
+        let scale = scale(box_scale(&boxes), light);
         // Objects by their boxes' distance from the light, then index.
         let mut order: Vec<(f32, u32)> = boxes
             .iter()
@@ -279,12 +279,15 @@ pub fn face_and_tangents(w: Vec3) -> (usize, [f64; 2]) {
     )
 }
 
+/// The largest coordinate magnitude of `boxes`.
+pub fn box_scale(boxes: &[Aabb]) -> f64 {
+    boxes.iter().fold(0.0_f64, |s, b| s.max(b.magnitude()))
+}
+
 /// The scale `S` of the module's argument: the largest coordinate
-/// magnitude of `boxes` and the light.
-pub fn scale(boxes: &[Aabb], light: Vec3) -> f64 {
-    boxes
-        .iter()
-        .fold(light.abs().max_component(), |s, b| s.max(b.magnitude()))
+/// magnitude of the boxes (`box_scale`) and the light.
+pub fn scale(box_scale: f64, light: Vec3) -> f64 {
+    box_scale.max(light.abs().max_component())
 }
 
 /// The distance from `light` to the box `b` (zero inside it), rounded down
@@ -323,15 +326,6 @@ pub fn footprint_on(b: &Aabb, light: Vec3, face: usize) -> Option<[[f64; 2]; 2]>
     };
     let tangents = [range((axis + 1) % 3), range((axis + 2) % 3)];
     tangents.iter().all(|t| t[0] <= t[1]).then_some(tangents)
-}
-
-/// Whether the tangent ranges `footprint`, widened by [`TANGENT_MARGIN`],
-/// hold the tangents `t`.
-#[inline]
-pub fn footprint_holds(footprint: &[[f64; 2]; 2], t: [f64; 2]) -> bool {
-    (0..2).all(|k| {
-        footprint[k][0] - TANGENT_MARGIN <= t[k] && t[k] <= footprint[k][1] + TANGENT_MARGIN
-    })
 }
 
 /// Pushes onto `faces` the faces on which the box `b` is seen from

@@ -38,7 +38,7 @@
 
 use super::bvh::{reference_boxes, PADDING};
 use super::light_buffer::{
-    distance_below, face_and_tangents, footprint_holds, footprint_on, NEAR_LIGHT, TANGENT_MARGIN,
+    box_scale, distance_below, face_and_tangents, footprint_on, scale, NEAR_LIGHT, TANGENT_MARGIN,
 };
 use super::octree::{NodeId, Octree, OctreeOptions};
 use crate::geometry::Primitive;
@@ -117,9 +117,15 @@ impl BeamScratch {
 impl ShadowBeams {
     /// The shadow beams' octree over `objects` (the default octree rule).
     pub fn new(objects: &[Primitive]) -> ShadowBeams {
-        let tree = Octree::build(objects, OctreeOptions::default());
+        // The exactness argument needs every object in every leaf its box
+        // overlaps: no exact overlap.
+        let options = OctreeOptions {
+            exact_overlap: false,
+            ..OctreeOptions::default()
+        };
+        let tree = Octree::build(objects, options);
         let boxes = reference_boxes(objects);
-        let box_scale = boxes.iter().fold(0.0_f64, |s, b| s.max(b.magnitude()));
+        let box_scale = box_scale(&boxes);
         let pad = PADDING * box_scale;
         let node_boxes = tree.nodes.iter().map(|n| n.bounds.expanded(pad)).collect();
         ShadowBeams {
@@ -169,8 +175,7 @@ impl ShadowBeams {
                 index: index as u32,
             });
         }
-        // The light buffer's scale: the boxes' and the light's largest coordinate.
-        let near_everywhere = NEAR_LIGHT * self.box_scale.max(light.abs().max_component());
+        let near_everywhere = NEAR_LIGHT * scale(self.box_scale, light);
         for face in 0..6 {
             let mut part = std::mem::take(&mut scratch.parts[face]);
             if part.len() < MIN_SEGMENTS {
@@ -229,7 +234,7 @@ impl Beam<'_, '_> {
             self.trace(entries, scratch);
             return 1;
         }
-        let (rect, _, _) = bounds(entries.iter());
+        let (rect, _) = bounds(entries.iter());
         let axis = usize::from(rect[1][1] - rect[1][0] > rect[0][1] - rect[0][0]);
         let middle = entries.len() / 2;
         entries.select_nth_unstable_by(middle, |a, b| {
@@ -251,7 +256,7 @@ impl Beam<'_, '_> {
                 .total_cmp(&b.tangents[0])
                 .then(a.index.cmp(&b.index))
         });
-        let (rect, _, farthest_reach) = bounds(entries.iter());
+        let (rect, farthest_reach) = bounds(entries.iter());
         let tree = &self.beams.tree;
         scratch.start_beam(self.objects.len());
         let mut stack = std::mem::take(&mut scratch.stack);
@@ -334,23 +339,113 @@ impl Beam<'_, '_> {
     }
 }
 
-/// The rectangle of the tangents of `entries`, and the least and the
-/// greatest of their reaches.
-fn bounds<'e>(entries: impl Iterator<Item = &'e Entry>) -> ([[f64; 2]; 2], f64, f64) {
+/// The rectangle of the tangents of `entries`, and the greatest of their
+/// reaches.
+fn bounds<'e>(entries: impl Iterator<Item = &'e Entry>) -> ([[f64; 2]; 2], f64) {
     let mut rect = [[f64::INFINITY, f64::NEG_INFINITY]; 2];
-    let (mut nearest, mut farthest) = (f64::INFINITY, 0.0_f64);
+    let mut farthest = 0.0_f64;
     for e in entries {
         for (r, t) in rect.iter_mut().zip(e.tangents) {
             *r = [r[0].min(t), r[1].max(t)];
         }
-        nearest = nearest.min(e.reach);
         farthest = farthest.max(e.reach);
     }
-    (rect, nearest, farthest)
+    (rect, farthest)
 }
 
 /// Whether the footprint `f`, widened by the margin, meets the rectangle
 /// `rect` of tangents.
 fn meets(f: &[[f64; 2]; 2], rect: &[[f64; 2]; 2]) -> bool {
     (0..2).all(|k| f[k][0] - TANGENT_MARGIN <= rect[k][1] && rect[k][0] <= f[k][1] + TANGENT_MARGIN)
+}
+
+/// Whether the tangent ranges `footprint`, widened by the margin, hold the
+/// tangents `t`.
+#[inline]
+fn footprint_holds(footprint: &[[f64; 2]; 2], t: [f64; 2]) -> bool {
+    (0..2).all(|k| {
+        footprint[k][0] - TANGENT_MARGIN <= t[k] && t[k] <= footprint[k][1] + TANGENT_MARGIN
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::{Accelerator, BruteForce};
+    use crate::random::SplitMix64;
+    use crate::scene::generate::random_scene;
+
+    /// Points whose directions from the light lie on the edges and corners
+    /// of the cube around it (ties between faces, broken to the lower axis)
+    /// and on its faces' axes, several along each direction (equal
+    /// tangents, different reaches), and at random: every answer is brute
+    /// force's, and the parts too small for a beam are handed back.
+    #[test]
+    fn ties_between_faces_and_equal_tangents_answer_as_brute_force() {
+        let mut rng = SplitMix64(3);
+        let mut directions = Vec::new();
+        for a in [-1.0, 0.0, 1.0] {
+            for b in [-1.0, 0.0, 1.0] {
+                for c in [-1.0, 0.0, 1.0] {
+                    if (a, b, c) != (0.0, 0.0, 0.0) {
+                        directions.push(Vec3::new(a, b, c));
+                    }
+                }
+            }
+        }
+        directions.extend((0..40).map(|_| rng.in_cube(1.0)));
+        for seed in [1, 2, 3] {
+            let scene = random_scene(seed, 80);
+            let (brute, beams) = (
+                BruteForce::new(&scene.objects),
+                ShadowBeams::new(&scene.objects),
+            );
+            let size = scene.bounds.diagonal();
+            let mut counters = RayCounters::default();
+            let mut answered = 0;
+            for light in [
+                scene.bounds.centre(),
+                scene.bounds.min,
+                scene.bounds.centre() + Vec3::new(0.0, 0.0, 3.0 * size),
+            ] {
+                let segments: Vec<Ray> = directions
+                    .iter()
+                    .flat_map(|&d| (1..=6).map(move |k| light + d * (size * k as f64 / 6.0)))
+                    .map(|p| {
+                        let to = light - p;
+                        Ray::new(p, to / to.length(), scene.ray_offset(), to.length())
+                    })
+                    .collect();
+                let mut blocked = vec![false; segments.len()];
+                let mut work = vec![0; segments.len()];
+                let mut handed = Vec::new();
+                let mut scratch = BeamScratch::default();
+                let tally = beams.answer(
+                    &scene.objects,
+                    light,
+                    &segments,
+                    &mut blocked,
+                    &mut work,
+                    &mut handed,
+                    &mut scratch,
+                    &mut counters,
+                );
+                assert!(tally.beams > 0);
+                assert_eq!(tally.handed_over as usize, handed.len());
+                for (i, segment) in segments.iter().enumerate() {
+                    let expected = brute.occluded(segment, &mut counters);
+                    if handed.contains(&(i as u32)) {
+                        assert!(!blocked[i], "a handed-back segment is left unanswered");
+                        continue;
+                    }
+                    assert_eq!(
+                        blocked[i], expected,
+                        "seed {seed}, light {light:?}, segment {i}"
+                    );
+                    answered += usize::from(expected);
+                }
+            }
+            assert!(answered > 0, "seed {seed}: some blocked");
+        }
+    }
 }

@@ -57,6 +57,10 @@ pub struct RenderRecord {
     pub tile: u32,
     /// How shadow rays were answered (the counters depend on it).
     pub shadows: String,
+    /// The order hits were shaded in (a shadow beam's counters depend on
+    /// it; empty in the files of versions that had one order).
+    #[serde(default)]
+    pub shading: String,
     /// The method's name and, in full, its options.
     pub method: String,
     pub method_options: String,
@@ -76,6 +80,7 @@ impl RenderRecord {
             max_depth: settings.max_depth,
             tile: settings.tile_pixels,
             shadows: settings.shadows.name().to_string(),
+            shading: settings.shading.name().to_string(),
             method: method.name().to_string(),
             method_options: format!("{method:?}"),
             octobeam: env!("CARGO_PKG_VERSION").to_string(),

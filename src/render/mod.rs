@@ -319,7 +319,7 @@ pub fn render(
     let primary_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let structures = ShadowStructures::build(settings.shadows, scene);
+    let structures = ShadowStructures::build(settings.shadows, scene, settings.shading);
     let shadow_setup_seconds = start.elapsed().as_secs_f64();
     let shader = Whitted::new(scene, accel, settings.max_depth);
     if settings.show == Some(show::Show::ShadowCost) {
@@ -399,8 +399,9 @@ pub fn render(
 /// cache sees the samples it sees in the whole render. Returns the colours
 /// of the samples `keep` accepts, in order, and their shading counters;
 /// with `costs`, writes each sample's shadow work (intersection tests plus
-/// traversal steps of its shadow rays, at every depth) into its trace;
-/// shadow beams work in the thread's `scratch`.
+/// traversal steps of its shadow rays, at every depth; for segments a
+/// shadow beam answers, the tests on them) into its trace; the wavefront
+/// and the shadow beams work in `scratch`, kept from tile to tile.
 #[allow(clippy::too_many_arguments)]
 fn shade_tile<'s>(
     shader: &Whitted<'s>,
@@ -452,7 +453,8 @@ fn shade_tile<'s>(
     (kept, stats)
 }
 
-/// The working memory of a thread's shading, kept from tile to tile.
+/// The working memory of shading, kept from tile to tile (by each of
+/// rayon's jobs: a run of tiles on one thread).
 #[derive(Default)]
 struct TileScratch<'s> {
     beams: BeamScratch,

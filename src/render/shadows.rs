@@ -31,6 +31,7 @@
 //! changes how soon a blocker is found, never whether. A light buffer's
 //! answer is exact by its own invariant (see there).
 
+use super::wavefront::ShadingOrder;
 use crate::accel::light_buffer::LightBuffer;
 use crate::accel::shadow_beam::{BeamScratch, ShadowBeams};
 use crate::accel::{Accelerator, UNNAMED};
@@ -93,20 +94,15 @@ pub struct ShadowStructures {
 }
 
 impl ShadowStructures {
-    /// What `kind` answers from over `scene`: [`light_buffers`], or the
-    /// shadow beams' octree.
-    pub fn build(kind: ShadowKind, scene: &Scene) -> ShadowStructures {
+    /// What `kind` answers from over `scene` shaded in `order`: the light
+    /// buffers, or the shadow beams' octree (with wavefront shading only:
+    /// depth first, the beam stage sees one segment at a time and answers
+    /// it ray by ray).
+    pub fn build(kind: ShadowKind, scene: &Scene, order: ShadingOrder) -> ShadowStructures {
+        let beams = kind == ShadowKind::Beam && order == ShadingOrder::Wavefront;
         ShadowStructures {
             light_buffers: light_buffers(kind, scene),
-            beams: (kind == ShadowKind::Beam).then(|| ShadowBeams::new(&scene.objects)),
-        }
-    }
-
-    /// The light buffers made of `buffers`, and nothing else.
-    pub fn of_light_buffers(buffers: Vec<LightBuffer>) -> ShadowStructures {
-        ShadowStructures {
-            light_buffers: buffers,
-            beams: None,
+            beams: beams.then(|| ShadowBeams::new(&scene.objects)),
         }
     }
 }
@@ -115,7 +111,7 @@ impl ShadowStructures {
 /// `scene` (built in parallel), as many lights, in file order, as fit in
 /// [`LIGHT_BUFFER_BYTES`] (the others' shadow rays go to the accelerator,
 /// behind the cache); none otherwise.
-pub fn light_buffers(kind: ShadowKind, scene: &Scene) -> Vec<LightBuffer> {
+fn light_buffers(kind: ShadowKind, scene: &Scene) -> Vec<LightBuffer> {
     match kind {
         ShadowKind::LightBuffer => {
             let each = LightBuffer::max_bytes(scene.objects.len());
@@ -130,7 +126,9 @@ pub fn light_buffers(kind: ShadowKind, scene: &Scene) -> Vec<LightBuffer> {
 }
 
 /// A batch of shadow segments toward one light, with their answers and
-/// each one's work (intersection tests plus traversal steps charged to it).
+/// each one's work: the intersection tests plus traversal steps of its own
+/// query, or for a segment a beam answers, the tests on it (the beam's
+/// traversal is the batch's).
 #[derive(Default)]
 pub struct ShadowBatch {
     pub segments: Vec<Ray>,
@@ -190,7 +188,8 @@ impl<'a> Shadows<'a> {
     }
 
     /// The same, with the working memory of an earlier tile's beams (kept
-    /// per thread: it holds a stamp per object).
+    /// from tile to tile by a thread's run of tiles: it holds a stamp per
+    /// object).
     pub fn with_scratch(self, scratch: BeamScratch) -> Shadows<'a> {
         Shadows { scratch, ..self }
     }

@@ -5,14 +5,18 @@
 //! stage; then their reflected and refracted rays as one batch of the next
 //! depth, whose hits are shaded the same way, until no ray is left.
 //!
-//! Invariants: the image, and every counter the shading keeps, are those
+//! Invariants: the image, and every counter the shading keeps (for every
+//! shadow stage but `beam`, whose batches are the wavefront's), are those
 //! of depth-first shading ([`Whitted::shade_primary`], `--shading
 //! depth-first`), to the bit. A hit's colour is made of the same terms by
 //! the same code ([`Whitted`]'s steps) added in the same order: its lights'
 //! terms in light order (the batches go light by light), then its
 //! reflected and then its refracted ray's colour times their weights,
 //! added once every deeper ray is shaded (children are stored after their
-//! parents, so one pass from the last ray to the first does it). Within a
+//! parents, so one pass from the last ray to the first does it). A tile is
+//! shaded in runs of consecutive samples, and a depth whose rays would pass
+//! [`MAX_WAVE`] is finished depth first, ray by ray in order: both keep
+//! those orders, and bound a thread's memory whatever the depth. Within a
 //! depth the rays are in depth-first order (a ray's children follow its
 //! predecessors' children), so the shadow cache, whose entries are per light
 //! and depth, sees the segments in the same order and makes the same
@@ -38,6 +42,23 @@ pub enum ShadingOrder {
     DepthFirst,
 }
 
+impl ShadingOrder {
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadingOrder::Wavefront => "wavefront",
+            ShadingOrder::DepthFirst => "depth-first",
+        }
+    }
+}
+
+/// The most rays one wavefront holds, whatever the depth and materials: a
+/// tile's samples are shaded in runs of at most a quarter of it, and a
+/// depth whose secondary rays would pass it is finished depth first, ray
+/// by ray in order (the same colours, added in the same order, and the same
+/// order of segments per light and depth), so that a thread's memory stays
+/// within about 16 MB.
+pub const MAX_WAVE: usize = 1 << 16;
+
 /// No ray.
 const NONE: u32 = u32::MAX;
 
@@ -52,19 +73,31 @@ struct Shaded<'a> {
     children: [(u32, f64); 2],
 }
 
-/// The buffers of a thread's wavefronts, kept from tile to tile.
-#[derive(Default)]
+/// The buffers of the wavefronts, kept from tile to tile.
 pub struct Wavefront<'a> {
     wave: Vec<Shaded<'a>>,
     batch: ShadowBatch,
     owners: Vec<(usize, ToLight)>,
+    /// The most rays of one wave: [`MAX_WAVE`] (smaller in the tests).
+    limit: usize,
+}
+
+impl Default for Wavefront<'_> {
+    fn default() -> Self {
+        Wavefront {
+            wave: Vec::new(),
+            batch: ShadowBatch::default(),
+            owners: Vec::new(),
+            limit: MAX_WAVE,
+        }
+    }
 }
 
 impl<'a> Wavefront<'a> {
     /// Shades the samples whose primary rays are `rays` and first hits
-    /// `hits`, breadth first; returns their colours in order. With
-    /// `costs`, adds each sample's shadow work (at every depth) to its
-    /// trace's cost.
+    /// `hits`, breadth first, in runs of at most a quarter of the wave's
+    /// limit of samples; returns their colours in order. With `costs`, adds each sample's
+    /// shadow work (at every depth) to its trace's cost.
     pub fn shade_tile(
         &mut self,
         shader: &Whitted<'a>,
@@ -74,6 +107,30 @@ impl<'a> Wavefront<'a> {
         stats: &mut TraceStats,
         mut costs: Option<&mut [SampleTrace]>,
     ) -> Vec<Vec3> {
+        let mut rays = rays;
+        let mut colours = Vec::with_capacity(hits.len());
+        let run_samples = (self.limit / 4).max(1);
+        for (run, run_hits) in hits.chunks(run_samples).enumerate() {
+            let first = run * run_samples;
+            let run_costs = costs
+                .as_deref_mut()
+                .map(|c| &mut c[first..first + run_hits.len()]);
+            let run_rays = rays.by_ref().take(run_hits.len());
+            let samples = (run_rays, run_hits);
+            self.shade_run((shader, shadows), samples, (stats, run_costs));
+            colours.extend(self.wave[..run_hits.len()].iter().map(|ray| ray.colour));
+        }
+        colours
+    }
+
+    /// Shades one run of samples, their primary rays and first hits: their
+    /// colours are those of the wave's first rays.
+    fn shade_run(
+        &mut self,
+        (shader, shadows): (&Whitted<'a>, &mut Shadows),
+        (rays, hits): (impl Iterator<Item = Ray>, &[Option<Hit>]),
+        (stats, mut costs): (&mut TraceStats, Option<&mut [SampleTrace]>),
+    ) {
         let scene = shader.scene;
         let shaded = |ray: &Ray, hit: Option<Hit>, sample: u32| Shaded {
             surface: hit.map(|h| shader.surface(ray, h)),
@@ -89,6 +146,7 @@ impl<'a> Wavefront<'a> {
             wave,
             batch,
             owners,
+            limit,
         } = self;
         wave.clear();
         wave.extend(
@@ -125,6 +183,12 @@ impl<'a> Wavefront<'a> {
                     }
                 }
             }
+            let children: usize = wave[start..end]
+                .iter()
+                .filter_map(|ray| ray.surface)
+                .map(|s| shader.secondary_rays(&s, depth).iter().flatten().count())
+                .sum();
+            let depth_first = wave.len() + children > *limit;
             for j in start..end {
                 let Some(surface) = wave[j].surface else {
                     continue;
@@ -133,6 +197,20 @@ impl<'a> Wavefront<'a> {
                     let Some(secondary) = secondary else {
                         continue;
                     };
+                    if depth_first {
+                        // The rest of this ray's tree, depth first.
+                        let before = stats.shadow;
+                        let seen = shader.shade_secondary(secondary, depth + 1, shadows, stats);
+                        wave[j].colour += seen * secondary.weight;
+                        if let Some(costs) = costs.as_deref_mut() {
+                            let work = (stats.shadow.intersection_tests
+                                - before.intersection_tests)
+                                + (stats.shadow.traversal_steps - before.traversal_steps);
+                            let cost = &mut costs[wave[j].sample as usize].cost;
+                            *cost = cost.saturating_add(work.min(u32::MAX as u64) as u32);
+                        }
+                        continue;
+                    }
                     let hit = shader.trace(&secondary.ray, secondary.kind, stats);
                     let child = shaded(&secondary.ray, hit, wave[j].sample);
                     wave[j].children[c] = (wave.len() as u32, secondary.weight);
@@ -150,6 +228,71 @@ impl<'a> Wavefront<'a> {
                 }
             }
         }
-        wave[..hits.len()].iter().map(|ray| ray.colour).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::{AccelKind, AccelSpec};
+    use crate::render::shadows::{ShadowKind, ShadowStructures};
+    use crate::sampling::SampleGrid;
+    use crate::scene::{spd_scene, Camera};
+    use crate::stats::RayCounters;
+
+    /// Waves of every bound, down to runs of two samples whose every
+    /// depth past the first is finished depth first, shade gears-4 (mirrors
+    /// and glass) at depth 6 as depth-first shading does: the same colours
+    /// to the bit, the same counters, the shadow cache's included.
+    #[test]
+    fn bounded_waves_shade_as_depth_first() {
+        let scene = spd_scene("gears-4");
+        let accel = AccelSpec::of(AccelKind::BvhSah).build(&scene.objects);
+        let shader = Whitted::new(&scene, &*accel, 6);
+        let grid = SampleGrid::new(Camera::new(&scene.view, 24, 16).unwrap(), 1, None);
+        let rays: Vec<Ray> = (0..16)
+            .flat_map(|y| (0..24).map(move |x| (x, y)))
+            .map(|(x, y)| grid.ray(x, y))
+            .collect();
+        let mut counters = RayCounters::default();
+        let hits: Vec<Option<Hit>> = rays
+            .iter()
+            .map(|r| accel.intersect(r, &mut counters))
+            .collect();
+        let structures = ShadowStructures::default();
+        let lights = scene.lights.len();
+        let shadows = || Shadows::new(ShadowKind::Cache, &structures, lights, 6);
+        let bits = |c: &[Vec3]| -> Vec<[u64; 3]> {
+            c.iter()
+                .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+                .collect()
+        };
+        let mut reference_stats = TraceStats::default();
+        let mut reference_shadows = shadows();
+        let reference: Vec<Vec3> = rays
+            .iter()
+            .zip(&hits)
+            .map(|(r, &h)| shader.shade_primary(r, h, &mut reference_shadows, &mut reference_stats))
+            .collect();
+        let (reflected, refracted) = (
+            reference_stats.reflected.rays,
+            reference_stats.refracted.rays,
+        );
+        assert!(
+            reflected > 0 && refracted > 0,
+            "{reflected} reflected, {refracted} refracted"
+        );
+        for limit in [8, 64, 1000, MAX_WAVE] {
+            let mut wavefront = Wavefront {
+                limit,
+                ..Wavefront::default()
+            };
+            let mut stats = TraceStats::default();
+            let rays = rays.iter().copied();
+            let colours =
+                wavefront.shade_tile(&shader, &mut shadows(), rays, &hits, &mut stats, None);
+            assert!(bits(&colours) == bits(&reference), "limit {limit}");
+            assert_eq!(stats, reference_stats, "limit {limit}");
+        }
     }
 }

@@ -222,12 +222,24 @@ impl<'a> Whitted<'a> {
             }
         }
         for secondary in self.secondary_rays(&surface, depth).into_iter().flatten() {
-            let seen = match self.trace(&secondary.ray, secondary.kind, stats) {
-                Some(hit) => self.shade_hit(&secondary.ray, hit, depth + 1, shadows, stats),
-                None => self.scene.background,
-            };
-            colour += seen * secondary.weight;
+            colour +=
+                self.shade_secondary(&secondary, depth + 1, shadows, stats) * secondary.weight;
         }
         colour
+    }
+
+    /// The colour seen along `secondary`, a ray of depth `depth`, shaded
+    /// depth first.
+    pub fn shade_secondary(
+        &self,
+        secondary: &Secondary,
+        depth: u32,
+        shadows: &mut Shadows,
+        stats: &mut TraceStats,
+    ) -> Vec3 {
+        match self.trace(&secondary.ray, secondary.kind, stats) {
+            Some(hit) => self.shade_hit(&secondary.ray, hit, depth, shadows, stats),
+            None => self.scene.background,
+        }
     }
 }
