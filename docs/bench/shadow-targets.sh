@@ -8,12 +8,12 @@
 # with rays, the default is beam+bvh-wide with light-buffer; the other two
 # rows separate what the stage and the method each bring. The repeats are
 # untimed inside (medians of 3); the phase-timing run gives the seconds
-# inside shadow queries. Writes docs/bench/whole-render-targets/. About
+# inside shadow queries. Writes docs/bench/shadow-targets/. About
 # twenty-five minutes on two cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release
-./target/release/octobeam bench --quiet --out docs/bench/whole-render-targets \
+./target/release/octobeam bench --quiet --out docs/bench/shadow-targets \
     --scenes balls-4,teapot-6,gears-4,paper-random \
     --methods bvh-sah,beam+bvh-wide --shadows rays,light-buffer \
     --resolutions 1280x1024 --spp 1,4 --max-depth 5 --repeats 3 --threads 1
