@@ -256,16 +256,19 @@ fn spd_and_paper_scenes() {
 
 #[test]
 fn images_are_the_same_with_every_stage_and_order() {
-    for (scene, what) in [
-        (common::load_spd("balls-4"), "balls-4"),
-        (common::load_spd("teapot-6"), "teapot-6"),
-        (common::load_spd("gears-4"), "gears-4"),
-        (Scene::default_scene(), "default scene"),
+    let paper = |name: &str| Scene::open(std::path::Path::new(name), &Default::default()).unwrap();
+    for (scene, what, spp) in [
+        (common::load_spd("balls-4"), "balls-4", 4),
+        (common::load_spd("teapot-6"), "teapot-6", 1),
+        (common::load_spd("gears-4"), "gears-4", 4),
+        (Scene::default_scene(), "default scene", 9),
+        (paper("paper-random"), "paper-random", 1),
+        (random_scene(4, 60), "random scene 4", 4),
     ] {
         let settings = |shadows, shading, tile_pixels| RenderSettings {
             width: 37,
             height: 29,
-            spp: 4,
+            spp,
             jitter_seed: Some(3),
             shadows,
             shading,
@@ -279,6 +282,7 @@ fn images_are_the_same_with_every_stage_and_order() {
                 .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
                 .collect()
         };
+        let mut beams = 0;
         let reference = settings(ShadowKind::Rays, ShadingOrder::DepthFirst, 16);
         let rays = common::render_in_pool(&scene, &reference, 1, MethodName::DEFAULT);
         for stage in ShadowKind::all() {
@@ -317,10 +321,12 @@ fn images_are_the_same_with_every_stage_and_order() {
                     assert!(out.stats.shadow_cache_hits > 0 || rays.stats.shadow_blocked == 0);
                 }
                 if stage == ShadowKind::Beam && shading == ShadingOrder::Wavefront {
-                    assert!(out.stats.shadow_beams > 0, "{how}: beams traced");
+                    beams += out.stats.shadow_beams;
                 }
             }
         }
+        // Tiles of few hits hand every segment over; larger ones trace beams.
+        assert!(beams > 0, "{what}: beams traced");
     }
 }
 
