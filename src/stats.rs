@@ -28,6 +28,19 @@ pub struct RayCounters {
     pub box_tests: u64,
 }
 
+impl RayCounters {
+    /// The work these counters count for a cost picture: intersection tests
+    /// plus traversal steps.
+    pub fn work(&self) -> u64 {
+        self.intersection_tests + self.traversal_steps
+    }
+
+    /// The work counted since `before` (an earlier copy), capped to `u32`.
+    pub fn work_since(&self, before: &RayCounters) -> u32 {
+        (self.work() - before.work()).min(u32::MAX as u64) as u32
+    }
+}
+
 impl AddAssign for RayCounters {
     fn add_assign(&mut self, o: RayCounters) {
         self.rays += o.rays;

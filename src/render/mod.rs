@@ -434,9 +434,7 @@ fn shade_tile<'s>(
                 let before = stats.shadow;
                 let colour = shader.shade_primary(&ray, hit, &mut shadows, &mut stats);
                 if let Some(costs) = costs.as_deref_mut() {
-                    let work = (stats.shadow.intersection_tests - before.intersection_tests)
-                        + (stats.shadow.traversal_steps - before.traversal_steps);
-                    costs[slot].cost = work.min(u32::MAX as u64) as u32;
+                    costs[slot].cost = stats.shadow.work_since(&before);
                 }
                 colour
             })

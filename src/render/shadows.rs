@@ -265,11 +265,10 @@ impl<'a> Shadows<'a> {
         i: usize,
         stats: &mut TraceStats,
     ) {
-        let work = |s: &TraceStats| s.shadow.intersection_tests + s.shadow.traversal_steps;
-        let before = work(stats);
+        let before = stats.shadow;
         let segment = &batch.segments[i];
         batch.blocked[i] = self.occluded(accel, objects, segment, light, depth, stats);
-        batch.work[i] = (work(stats) - before).min(u32::MAX as u64) as u32;
+        batch.work[i] = stats.shadow.work_since(&before);
     }
 
     /// Whether `segment`, from a point of a ray of depth `depth` (from 1)

@@ -203,11 +203,8 @@ impl<'a> Wavefront<'a> {
                         let seen = shader.shade_secondary(secondary, depth + 1, shadows, stats);
                         wave[j].colour += seen * secondary.weight;
                         if let Some(costs) = costs.as_deref_mut() {
-                            let work = (stats.shadow.intersection_tests
-                                - before.intersection_tests)
-                                + (stats.shadow.traversal_steps - before.traversal_steps);
                             let cost = &mut costs[wave[j].sample as usize].cost;
-                            *cost = cost.saturating_add(work.min(u32::MAX as u64) as u32);
+                            *cost = cost.saturating_add(stats.shadow.work_since(&before));
                         }
                         continue;
                     }
