@@ -7,19 +7,23 @@
 //! repeatedly opens the interior child of largest surface area into its own
 //! two children, until it has `W` children or only leaves; each child keeps
 //! the very box of the binary node it came from. A node stores its children's
-//! boxes as structure of arrays (`min[axis][lane]`, `max[axis][lane]`), in
-//! `f64`.
+//! boxes as structure of arrays, in `f64`: each axis's lower and upper
+//! bounds, one array each, so that a ray picks its near and far planes by
+//! index, once per ray.
 //!
 //! Traversal: the shared sign-selected slab test of [`super::BoxTest`], lane
 //! by lane, in the same operations and order (no fused multiply-add), so
 //! every path gives the same entry distances to the bit: the scalar loop,
 //! SSE2 (two lanes at a time, the x86-64 baseline) and AVX (four lanes,
-//! chosen at run time with `is_x86_feature_detected!`). `max`/`min` take
-//! their operands in the order that makes the vector instructions ignore a
-//! NaN lane exactly as `f64::max`/`f64::min` do. Children entered before
-//! the cull distance are visited nearest first (ties in lane order), the
-//! others kept on a stack with their entry distances and dropped once beyond
-//! the best hit.
+//! chosen at run time with `is_x86_feature_detected!`), one generic node
+//! test over [`Lanes`]. The whole traversal is compiled once per path (the
+//! AVX one with AVX enabled), so that the node test inlines and the ray's
+//! broadcast planes stay in registers. `max`/`min` take their operands in
+//! the order that makes the vector instructions ignore a NaN lane exactly
+//! as `f64::max`/`f64::min` do. The children entered before the cull
+//! distance (a bit mask) are visited nearest first (ties in lane order),
+//! the others kept on a stack with their entry distances and dropped once
+//! beyond the best hit.
 //!
 //! Invariants: exact like the binary hierarchy (the boxes are its boxes and
 //! the culling rule is its rule: an object whose every enclosing box the ray
@@ -97,12 +101,13 @@ struct Slot {
     count: u32,
 }
 
-/// A node of `W` children, boxes as structure of arrays.
+/// A node of `W` children, boxes as structure of arrays: `planes[2 * axis]`
+/// holds the children's lower bounds on `axis`, `planes[2 * axis + 1]` their
+/// upper bounds, so that a ray picks its near and far planes by index.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
 struct WideNode<const W: usize> {
-    min: [[f64; W]; 3],
-    max: [[f64; W]; 3],
+    planes: [[f64; W]; 6],
     slots: [Slot; W],
     /// Children in use (the first `len` lanes).
     len: u32,
@@ -111,10 +116,38 @@ struct WideNode<const W: usize> {
 impl<const W: usize> WideNode<W> {
     fn empty() -> WideNode<W> {
         WideNode {
-            min: [[f64::INFINITY; W]; 3],
-            max: [[f64::NEG_INFINITY; W]; 3],
+            planes: std::array::from_fn(|plane| {
+                [if plane % 2 == 0 {
+                    f64::INFINITY
+                } else {
+                    f64::NEG_INFINITY
+                }; W]
+            }),
             slots: [Slot::default(); W],
             len: 0,
+        }
+    }
+}
+
+/// A ray as the node tests see it: [`BoxTest`] with each axis's near and
+/// far plane as an index into [`WideNode::planes`].
+struct LaneTest {
+    origin: [f64; 3],
+    inv_dir: [f64; 3],
+    near: [usize; 3],
+    far: [usize; 3],
+    t_min: f64,
+}
+
+impl LaneTest {
+    fn new(test: &BoxTest) -> LaneTest {
+        let plane = |axis: usize, upper: bool| 2 * axis + upper as usize;
+        LaneTest {
+            origin: [test.origin.x, test.origin.y, test.origin.z],
+            inv_dir: [test.inv_dir.x, test.inv_dir.y, test.inv_dir.z],
+            near: std::array::from_fn(|axis| plane(axis, test.negative[axis])),
+            far: std::array::from_fn(|axis| plane(axis, !test.negative[axis])),
+            t_min: test.t_min,
         }
     }
 }
@@ -208,122 +241,212 @@ impl<'s, const W: usize> WideBvh<'s, W> {
             };
             let wide = &mut self.nodes[id];
             for axis in 0..3 {
-                wide.min[axis][lane] = child.bounds.min[axis];
-                wide.max[axis][lane] = child.bounds.max[axis];
+                wide.planes[2 * axis][lane] = child.bounds.min[axis];
+                wide.planes[2 * axis + 1][lane] = child.bounds.max[axis];
             }
             wide.slots[lane] = slot;
         }
         self.nodes[id].len = lanes.len() as u32;
         deepest
     }
+}
 
-    /// Each lane's entry distance into node `node`'s child boxes within
-    /// `[t_min, cull]`, `None` where the ray misses it there.
+/// The operations of a node test on `STEP` lanes at a time: the scalar
+/// path (`f64`, one lane) and the vector instruction sets. `max(x, acc)`
+/// is `acc.max(x)`: `acc` when `x` is NaN (`acc` is never NaN); likewise
+/// `min`; `entered` is false for a NaN operand, as `<=` is. The vector
+/// implementations are inlined into a traversal compiled for their
+/// instruction set.
+///
+/// # Safety
+/// Every operation requires the processor to have the instructions it uses;
+/// `load` and `store` take `STEP` valid, unaligned `f64`s.
+trait Lanes: Copy {
+    const STEP: usize;
+    unsafe fn splat(x: f64) -> Self;
+    unsafe fn load(from: *const f64) -> Self;
+    unsafe fn store(self, to: *mut f64);
+    unsafe fn sub(self, other: Self) -> Self;
+    unsafe fn mul(self, other: Self) -> Self;
+    unsafe fn max(x: Self, acc: Self) -> Self;
+    unsafe fn min(x: Self, acc: Self) -> Self;
+    /// Bit `i` set where lane `i` of `near` is at or before that of `far`.
+    unsafe fn entered(near: Self, far: Self) -> u32;
+}
+
+impl Lanes for f64 {
+    const STEP: usize = 1;
     #[inline(always)]
-    fn entries(&self, node: &WideNode<W>, test: &BoxTest, cull: f64) -> [Option<f64>; W] {
-        let mut enter = [0.0; W];
-        let mut exit = [0.0; W];
-        match self.simd {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: the path was resolved against the processor's features.
-            Simd::Avx => unsafe { slabs_avx(node, test, cull, &mut enter, &mut exit) },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: SSE2 is part of the x86-64 baseline.
-            Simd::Sse2 => unsafe { slabs_sse2(node, test, cull, &mut enter, &mut exit) },
-            _ => slabs_scalar(node, test, cull, &mut enter, &mut exit),
-        }
-        std::array::from_fn(|lane| {
-            (lane < node.len as usize && enter[lane] <= exit[lane]).then_some(enter[lane])
-        })
+    unsafe fn splat(x: f64) -> f64 {
+        x
+    }
+    #[inline(always)]
+    unsafe fn load(from: *const f64) -> f64 {
+        *from
+    }
+    #[inline(always)]
+    unsafe fn store(self, to: *mut f64) {
+        *to = self
+    }
+    #[inline(always)]
+    unsafe fn sub(self, other: f64) -> f64 {
+        self - other
+    }
+    #[inline(always)]
+    unsafe fn mul(self, other: f64) -> f64 {
+        self * other
+    }
+    #[inline(always)]
+    unsafe fn max(x: f64, acc: f64) -> f64 {
+        acc.max(x)
+    }
+    #[inline(always)]
+    unsafe fn min(x: f64, acc: f64) -> f64 {
+        acc.min(x)
+    }
+    #[inline(always)]
+    unsafe fn entered(near: f64, far: f64) -> u32 {
+        (near <= far) as u32
     }
 }
 
-/// The near and far planes of each axis for the ray's signs.
-#[inline(always)]
-fn planes<'n, const W: usize>(
-    node: &'n WideNode<W>,
-    test: &BoxTest,
-) -> [(&'n [f64; W], &'n [f64; W]); 3] {
-    std::array::from_fn(|axis| match test.negative[axis] {
-        true => (&node.max[axis], &node.min[axis]),
-        false => (&node.min[axis], &node.max[axis]),
-    })
-}
-
-/// [`BoxTest::entry`]'s slabs, lane by lane: `enter` and `exit` distances.
-#[inline(always)]
-fn slabs_scalar<const W: usize>(
-    node: &WideNode<W>,
-    test: &BoxTest,
-    cull: f64,
-    enter: &mut [f64; W],
-    exit: &mut [f64; W],
-) {
-    let p = planes(node, test);
-    let (o, inv) = (test.origin, test.inv_dir);
-    for lane in 0..W {
-        let (nx, fx) = ((p[0].0[lane] - o.x) * inv.x, (p[0].1[lane] - o.x) * inv.x);
-        let (ny, fy) = ((p[1].0[lane] - o.y) * inv.y, (p[1].1[lane] - o.y) * inv.y);
-        let (nz, fz) = ((p[2].0[lane] - o.z) * inv.z, (p[2].1[lane] - o.z) * inv.z);
-        enter[lane] = test.t_min.max(nx).max(ny).max(nz);
-        exit[lane] = cull.min(fx).min(fy).min(fz);
-    }
-}
-
-/// The same with one vector instruction set: `$step` lanes at a time.
-/// `max(x, acc)` returns `acc` when `x` is NaN, as `acc.max(x)` does
-/// (`acc` is never NaN); likewise `min`.
-macro_rules! slabs_simd {
-    ($(#[$doc:meta])* $name:ident, $feature:literal, $step:literal,
-     $set1:ident, $load:ident, $store:ident, $sub:ident, $mul:ident, $max:ident, $min:ident) => {
-        $(#[$doc])*
+/// [`Lanes`] for one vector type of `std::arch::x86_64`.
+macro_rules! vector_lanes {
+    ($vector:ident, $step:literal, $set1:ident, $load:ident, $store:ident, $sub:ident,
+     $mul:ident, $max:ident, $min:ident, $le:expr, $movemask:ident) => {
         #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = $feature)]
-        unsafe fn $name<const W: usize>(
-            node: &WideNode<W>,
-            test: &BoxTest,
-            cull: f64,
-            enter: &mut [f64; W],
-            exit: &mut [f64; W],
-        ) {
-            use std::arch::x86_64::*;
-            let p = planes(node, test);
-            let o = [test.origin.x, test.origin.y, test.origin.z];
-            let inv = [test.inv_dir.x, test.inv_dir.y, test.inv_dir.z];
-            for lane in (0..W).step_by($step) {
-                let mut near = $set1(test.t_min);
-                let mut far = $set1(cull);
-                for axis in 0..3 {
-                    let (origin, scale) = ($set1(o[axis]), $set1(inv[axis]));
-                    let n = $load(p[axis].0.as_ptr().add(lane));
-                    let f = $load(p[axis].1.as_ptr().add(lane));
-                    near = $max($mul($sub(n, origin), scale), near);
-                    far = $min($mul($sub(f, origin), scale), far);
-                }
-                $store(enter.as_mut_ptr().add(lane), near);
-                $store(exit.as_mut_ptr().add(lane), far);
+        impl Lanes for std::arch::x86_64::$vector {
+            const STEP: usize = $step;
+            #[inline(always)]
+            unsafe fn splat(x: f64) -> Self {
+                std::arch::x86_64::$set1(x)
+            }
+            #[inline(always)]
+            unsafe fn load(from: *const f64) -> Self {
+                std::arch::x86_64::$load(from)
+            }
+            #[inline(always)]
+            unsafe fn store(self, to: *mut f64) {
+                std::arch::x86_64::$store(to, self)
+            }
+            #[inline(always)]
+            unsafe fn sub(self, other: Self) -> Self {
+                std::arch::x86_64::$sub(self, other)
+            }
+            #[inline(always)]
+            unsafe fn mul(self, other: Self) -> Self {
+                std::arch::x86_64::$mul(self, other)
+            }
+            #[inline(always)]
+            unsafe fn max(x: Self, acc: Self) -> Self {
+                std::arch::x86_64::$max(x, acc)
+            }
+            #[inline(always)]
+            unsafe fn min(x: Self, acc: Self) -> Self {
+                std::arch::x86_64::$min(x, acc)
+            }
+            #[inline(always)]
+            unsafe fn entered(near: Self, far: Self) -> u32 {
+                use std::arch::x86_64::*;
+                $movemask($le(near, far)) as u32
             }
         }
     };
 }
 
-slabs_simd!(
-    /// Two lanes at a time (SSE2, the x86-64 baseline).
-    slabs_sse2, "sse2", 2, _mm_set1_pd, _mm_loadu_pd, _mm_storeu_pd, _mm_sub_pd, _mm_mul_pd,
-    _mm_max_pd, _mm_min_pd
+// Two lanes at a time (SSE2, the x86-64 baseline) and four (AVX).
+vector_lanes!(
+    __m128d,
+    2,
+    _mm_set1_pd,
+    _mm_loadu_pd,
+    _mm_storeu_pd,
+    _mm_sub_pd,
+    _mm_mul_pd,
+    _mm_max_pd,
+    _mm_min_pd,
+    _mm_cmple_pd,
+    _mm_movemask_pd
 );
-slabs_simd!(
-    /// Four lanes at a time (AVX).
-    slabs_avx, "avx", 4, _mm256_set1_pd, _mm256_loadu_pd, _mm256_storeu_pd, _mm256_sub_pd,
-    _mm256_mul_pd, _mm256_max_pd, _mm256_min_pd
+vector_lanes!(
+    __m256d,
+    4,
+    _mm256_set1_pd,
+    _mm256_loadu_pd,
+    _mm256_storeu_pd,
+    _mm256_sub_pd,
+    _mm256_mul_pd,
+    _mm256_max_pd,
+    _mm256_min_pd,
+    _mm256_cmp_pd::<_CMP_LE_OQ>,
+    _mm256_movemask_pd
 );
 
-impl<const W: usize> Traversal for WideBvh<'_, W> {
-    fn objects(&self) -> &[Primitive] {
-        self.objects
+/// [`BoxTest::entry`]'s slabs for every lane of `node`, `L::STEP` at a time,
+/// in the same operations and order: each lane's entry distance written to
+/// `enter`, the mask of lanes entered within `[t_min, cull]` returned.
+///
+/// # Safety
+/// The processor has the instructions `L` uses.
+#[inline(always)]
+unsafe fn slabs<L: Lanes, const W: usize>(
+    node: &WideNode<W>,
+    test: &LaneTest,
+    cull: f64,
+    enter: &mut [f64; W],
+) -> u32 {
+    let mut entered = 0;
+    for lane in (0..W).step_by(L::STEP) {
+        let mut near = L::splat(test.t_min);
+        let mut far = L::splat(cull);
+        for axis in 0..3 {
+            let (origin, scale) = (L::splat(test.origin[axis]), L::splat(test.inv_dir[axis]));
+            // SAFETY: plane indices are below 6 (`LaneTest::new`) and
+            // `lane + L::STEP <= W` (W is a multiple of every step).
+            let n = L::load(
+                node.planes
+                    .get_unchecked(test.near[axis])
+                    .as_ptr()
+                    .add(lane),
+            );
+            let f = L::load(node.planes.get_unchecked(test.far[axis]).as_ptr().add(lane));
+            near = L::max(n.sub(origin).mul(scale), near);
+            far = L::min(f.sub(origin).mul(scale), far);
+        }
+        near.store(enter.as_mut_ptr().add(lane));
+        entered |= L::entered(near, far) << lane;
+    }
+    entered
+}
+
+impl<const W: usize> WideBvh<'_, W> {
+    /// The traversal compiled with AVX enabled, so that its node tests
+    /// inline.
+    ///
+    /// # Safety
+    /// The processor has AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn traverse_avx<Q: ObjectQuery>(
+        &self,
+        ray: &Ray,
+        query: &mut Q,
+        counters: &mut RayCounters,
+    ) {
+        self.traverse_with::<std::arch::x86_64::__m256d, Q>(ray, query, counters)
     }
 
-    fn traverse<Q: ObjectQuery>(&self, ray: &Ray, query: &mut Q, counters: &mut RayCounters) {
+    /// The traversal with the node tests of `L`.
+    ///
+    /// # Safety
+    /// The processor has the instructions `L` uses.
+    #[inline(always)]
+    unsafe fn traverse_with<L: Lanes, Q: ObjectQuery>(
+        &self,
+        ray: &Ray,
+        query: &mut Q,
+        counters: &mut RayCounters,
+    ) {
         let Some(root) = self.root else {
             return;
         };
@@ -333,6 +456,7 @@ impl<const W: usize> Traversal for WideBvh<'_, W> {
         if test.entry(&root, cull).is_none() {
             return;
         }
+        let lanes = LaneTest::new(&test);
         // Children still to visit with their entries, nearer on top: at most
         // `W - 1` pushed per level. Left uninitialised (a fresh array would
         // be cleared for every ray); only `stack[..top]` is ever read.
@@ -352,13 +476,21 @@ impl<const W: usize> Traversal for WideBvh<'_, W> {
                 let node = &self.nodes[current.child as usize];
                 counters.node_visits += 1;
                 counters.box_tests += node.len as u64;
-                let entries = self.entries(node, &test, cull);
-                // The children entered, nearest first (ties in lane order),
-                // or in lane order for a query that does not gain from it.
-                let mut hit = [(Slot::default(), 0.0f64); W];
-                let mut n = 0;
-                for (lane, entry) in entries.iter().enumerate() {
-                    if let Some(e) = *entry {
+                let (mut entered, enter) = {
+                    let mut enter = [0.0; W];
+                    let entered = slabs::<L, W>(node, &lanes, cull, &mut enter);
+                    (entered & ((1 << node.len) - 1), enter)
+                };
+                if entered != 0 {
+                    // The children entered, nearest first (ties in lane
+                    // order), or in lane order for a query that does not
+                    // gain from it; all but the first pushed, farthest first.
+                    let mut hit = [(Slot::default(), 0.0f64); W];
+                    let mut n = 0;
+                    while entered != 0 {
+                        let lane = entered.trailing_zeros() as usize;
+                        entered &= entered - 1;
+                        let e = enter[lane];
                         let mut at = n;
                         while Q::NEAREST_FIRST && at > 0 && hit[at - 1].1 > e {
                             hit[at] = hit[at - 1];
@@ -367,8 +499,6 @@ impl<const W: usize> Traversal for WideBvh<'_, W> {
                         hit[at] = (node.slots[lane], e);
                         n += 1;
                     }
-                }
-                if n > 0 {
                     for &pending in hit[1..n].iter().rev() {
                         stack[top].write(pending);
                         top += 1;
@@ -389,6 +519,28 @@ impl<const W: usize> Traversal for WideBvh<'_, W> {
                     current = slot;
                     break;
                 }
+            }
+        }
+    }
+}
+
+impl<const W: usize> Traversal for WideBvh<'_, W> {
+    fn objects(&self) -> &[Primitive] {
+        self.objects
+    }
+
+    fn traverse<Q: ObjectQuery>(&self, ray: &Ray, query: &mut Q, counters: &mut RayCounters) {
+        // SAFETY: the path was resolved against the processor's features
+        // (SSE2 is part of the x86-64 baseline).
+        unsafe {
+            match self.simd {
+                #[cfg(target_arch = "x86_64")]
+                Simd::Avx => self.traverse_avx(ray, query, counters),
+                #[cfg(target_arch = "x86_64")]
+                Simd::Sse2 => {
+                    self.traverse_with::<std::arch::x86_64::__m128d, Q>(ray, query, counters)
+                }
+                _ => self.traverse_with::<f64, Q>(ray, query, counters),
             }
         }
     }
