@@ -302,6 +302,11 @@ struct BuildArgs {
     /// Bins per axis of the bvh-sah build.
     #[arg(long, default_value_t = SahOptions::default().bins, value_parser = clap::value_parser!(u32).range(2..=32))]
     sah_bins: u32,
+    /// The cost of an object test in box tests in the bvh-sah build (and in
+    /// the binary tree bvh-wide is collapsed from): the dearer, the smaller
+    /// the leaves [default: 1 for bvh-sah, 4 for bvh-wide]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    sah_object_cost: Option<u32>,
     /// bvh-wide: children per node.
     #[arg(long, default_value_t = WideOptions::default().width, value_parser = parse_wide_width)]
     wide_width: u32,
@@ -390,6 +395,14 @@ impl BuildArgs {
         }
     }
 
+    /// The binned-SAH build of `defaults` with the options given for it.
+    fn sah_options(&self, defaults: SahOptions) -> SahOptions {
+        SahOptions {
+            bins: self.sah_bins,
+            object_cost: self.sah_object_cost.unwrap_or(defaults.object_cost),
+        }
+    }
+
     /// The accelerator `kind` with the options given for it.
     fn accel(&self, kind: AccelKind) -> AccelSpec {
         let mut spec = AccelSpec::of(kind);
@@ -412,13 +425,11 @@ impl BuildArgs {
                     },
                 }
             }
-            AccelSpec::BvhSah(sah) => sah.bins = self.sah_bins,
+            AccelSpec::BvhSah(sah) => *sah = self.sah_options(SahOptions::default()),
             AccelSpec::BvhWide(wide) => {
                 *wide = WideOptions {
                     width: self.wide_width,
-                    sah: SahOptions {
-                        bins: self.sah_bins,
-                    },
+                    sah: self.sah_options(WideOptions::default().sah),
                     simd: self.wide_simd.into(),
                 }
             }

@@ -92,11 +92,17 @@ fn configs() -> Vec<(String, AccelSpec)> {
         ),
         (
             "bvh-sah, 12 bins".into(),
-            AccelSpec::BvhSah(SahOptions { bins: 12 }),
+            AccelSpec::BvhSah(SahOptions {
+                bins: 12,
+                object_cost: 1,
+            }),
         ),
         (
-            "bvh-sah, 32 bins".into(),
-            AccelSpec::BvhSah(SahOptions { bins: 32 }),
+            "bvh-sah, 32 bins, object cost 3".into(),
+            AccelSpec::BvhSah(SahOptions {
+                bins: 32,
+                object_cost: 3,
+            }),
         ),
     ]);
     // Every width and every box-test path (a path the processor lacks runs
@@ -105,7 +111,10 @@ fn configs() -> Vec<(String, AccelSpec)> {
         for simd in [Simd::Scalar, Simd::Sse2, Simd::Avx] {
             let options = WideOptions {
                 width,
-                sah: SahOptions { bins: 8 },
+                sah: SahOptions {
+                    bins: 8,
+                    object_cost: 4,
+                },
                 simd,
             };
             out.push((

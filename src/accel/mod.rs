@@ -298,7 +298,7 @@ impl AccelSpec {
             AccelSpec::OctreeRevelles(o) => Box::new(Revelles::new(objects, tree(&o), o.mailbox)),
             AccelSpec::Grid(g) => Box::new(Grid::build(objects, g)),
             AccelSpec::BvhGs(order) => Box::new(GoldsmithSalmonBvh::new(objects, order)),
-            AccelSpec::BvhSah(sah) => Box::new(SahBvh::new(objects, sah.bins)),
+            AccelSpec::BvhSah(sah) => Box::new(SahBvh::new(objects, sah)),
             AccelSpec::BvhWide(wide) => bvh::wide::build(objects, wide),
             #[cfg(feature = "embree")]
             AccelSpec::Embree(quality) => Box::new(embree::EmbreeExact::new(objects, quality)),

@@ -448,7 +448,7 @@ mod tests {
         let brute = crate::accel::BruteForce::new(objects);
         let gs_file = GoldsmithSalmonBvh::new(objects, InsertionOrder::File);
         let gs_shuffled = GoldsmithSalmonBvh::new(objects, InsertionOrder::Shuffled { seed: 3 });
-        let sah = SahBvh::new(objects, 16);
+        let sah = SahBvh::new(objects, SahOptions::default());
         let methods: [&dyn Accelerator; 3] = [&gs_file, &gs_shuffled, &sah];
         let mut rng = SplitMix64(5);
         let mut c = RayCounters::default();

@@ -6,9 +6,11 @@
 //! Build: a node's objects are binned by the centres of their reference
 //! boxes into equal intervals of the centres' extent on each axis; the
 //! boundary between bins with the lowest cost `2 * BOX_TEST_COST +
-//! OBJECT_TEST_COST * (area(L) * |L| + area(R) * |R|) / area(node)` splits
-//! the node, unless keeping it as a leaf (`OBJECT_TEST_COST * |objects|`)
-//! is no dearer: leaf sizes come from the cost model. From depth
+//! c * (area(L) * |L| + area(R) * |R|) / area(node)` splits the node,
+//! unless keeping it as a leaf (`c * |objects|`) is no dearer: leaf sizes
+//! come from the cost model, whose object test cost `c`
+//! ([`SahOptions::object_cost`], in box tests) is `OBJECT_TEST_COST` unless
+//! a caller asks otherwise (the wide BVH, whose box tests are cheaper). From depth
 //! [`DEPTH_LIMIT`] on, a split divides the objects at their median instead,
 //! so the depth never exceeds `DEPTH_LIMIT + 32`. Large nodes build their
 //! two subtrees in parallel (`rayon::join`).
@@ -64,11 +66,17 @@ pub(super) struct SahNode {
 pub struct SahOptions {
     /// Bins per axis (clamped to `MIN_BINS..=MAX_BINS`; default 16).
     pub bins: u32,
+    /// The cost of an object test in the cost model, in box tests (at least
+    /// 1; default `OBJECT_TEST_COST`, 1): the dearer, the smaller the leaves.
+    pub object_cost: u32,
 }
 
 impl Default for SahOptions {
     fn default() -> SahOptions {
-        SahOptions { bins: 16 }
+        SahOptions {
+            bins: 16,
+            object_cost: OBJECT_TEST_COST as u32,
+        }
     }
 }
 
@@ -80,7 +88,7 @@ pub struct SahBvh<'s> {
     order: Vec<u32>,
     /// Depth of the deepest leaf, the root at depth 0.
     depth: usize,
-    bins: u32,
+    options: SahOptions,
 }
 
 /// An object as the builder moves it around.
@@ -92,17 +100,25 @@ struct Reference {
 }
 
 impl<'s> SahBvh<'s> {
-    /// Builds the hierarchy with `bins` bins per axis (clamped to
-    /// `MIN_BINS..=MAX_BINS`).
-    pub fn new(objects: &'s [Primitive], bins: u32) -> SahBvh<'s> {
-        SahBvh::with_depth_limit(objects, bins, DEPTH_LIMIT)
+    /// Builds the hierarchy by `options` (bins clamped to
+    /// `MIN_BINS..=MAX_BINS`, the object cost to at least 1).
+    pub fn new(objects: &'s [Primitive], options: SahOptions) -> SahBvh<'s> {
+        SahBvh::with_depth_limit(objects, options, DEPTH_LIMIT)
     }
 
     /// [`SahBvh::new`] with median splits from `depth_limit` on.
-    fn with_depth_limit(objects: &'s [Primitive], bins: u32, depth_limit: usize) -> SahBvh<'s> {
-        let bins = bins.clamp(MIN_BINS, MAX_BINS);
+    fn with_depth_limit(
+        objects: &'s [Primitive],
+        options: SahOptions,
+        depth_limit: usize,
+    ) -> SahBvh<'s> {
+        let options = SahOptions {
+            bins: options.bins.clamp(MIN_BINS, MAX_BINS),
+            object_cost: options.object_cost.max(1),
+        };
         let settings = Settings {
-            bins: bins as usize,
+            bins: options.bins as usize,
+            object_cost: options.object_cost as f64,
             depth_limit: depth_limit.min(DEPTH_LIMIT),
         };
         let mut refs: Vec<Reference> = reference_boxes(objects)
@@ -123,7 +139,7 @@ impl<'s> SahBvh<'s> {
             depth: max_depth(&nodes),
             nodes,
             order: refs.iter().map(|r| r.object).collect(),
-            bins,
+            options,
         }
     }
 
@@ -173,6 +189,8 @@ fn max_depth(nodes: &[SahNode]) -> usize {
 #[derive(Clone, Copy, Debug)]
 struct Settings {
     bins: usize,
+    /// [`SahOptions::object_cost`].
+    object_cost: f64,
     /// Depth from which splits fall back to the median; at most [`DEPTH_LIMIT`].
     depth_limit: usize,
 }
@@ -238,9 +256,10 @@ fn partition(
         return None;
     }
     let split = best_split(refs, centres, settings.bins)?;
-    let cost = 2.0 * BOX_TEST_COST + OBJECT_TEST_COST * split.weighted_area / bounds.area();
+    let object_cost = settings.object_cost;
+    let cost = 2.0 * BOX_TEST_COST + object_cost * split.weighted_area / bounds.area();
     // A NaN cost (a box of zero area) keeps the leaf too.
-    if cost.is_nan() || cost >= OBJECT_TEST_COST * refs.len() as f64 {
+    if cost.is_nan() || cost >= object_cost * refs.len() as f64 {
         return None;
     }
     if depth >= settings.depth_limit {
@@ -475,7 +494,8 @@ impl Accelerator for SahBvh<'_> {
     fn structure(&self) -> serde_json::Value {
         let mut report = self.validate().to_json();
         if let Some(map) = report.as_object_mut() {
-            map.insert("bins".into(), self.bins.into());
+            map.insert("bins".into(), self.options.bins.into());
+            map.insert("object_cost".into(), self.options.object_cost.into());
         }
         report
     }
@@ -490,9 +510,10 @@ mod tests {
     fn hierarchies_of_generated_scenes_are_valid() {
         for (seed, n) in [(1, 0), (2, 1), (3, 2), (4, 3), (5, 17), (6, 300)] {
             let scene = random_scene(seed, n);
-            for bins in [0, 2, 12, 32, 1000] {
-                let report = SahBvh::new(&scene.objects, bins).validate();
-                assert!(report.is_valid(), "{n} objects, {bins} bins:\n{report}");
+            for (bins, object_cost) in [(0, 1), (2, 0), (12, 4), (32, 1), (1000, 64)] {
+                let options = SahOptions { bins, object_cost };
+                let report = SahBvh::new(&scene.objects, options).validate();
+                assert!(report.is_valid(), "{n} objects, {options:?}:\n{report}");
                 assert_eq!(report.objects, n);
             }
         }
@@ -502,7 +523,7 @@ mod tests {
     fn hierarchies_of_spd_scenes_are_valid_and_cheaper_than_a_flat_list() {
         for name in ["balls-4", "gears-4", "teapot-6", "tetra-6"] {
             let scene = spd_scene(name);
-            let report = SahBvh::new(&scene.objects, 16).validate();
+            let report = SahBvh::new(&scene.objects, SahOptions::default()).validate();
             assert!(report.is_valid(), "{name}:\n{report}");
             assert!(report.max_depth < DEPTH_LIMIT, "{name}: {report}");
             assert!(
@@ -516,7 +537,8 @@ mod tests {
     fn median_splits_below_the_depth_limit_keep_the_tree_valid_and_shallow() {
         let scene = random_scene(8, 500);
         for limit in [0, 1, 3] {
-            let report = SahBvh::with_depth_limit(&scene.objects, 16, limit).validate();
+            let report =
+                SahBvh::with_depth_limit(&scene.objects, SahOptions::default(), limit).validate();
             assert!(report.is_valid(), "depth limit {limit}:\n{report}");
             // Median splits halve: at most ceil(log2(500)) = 9 levels below the limit.
             assert!(
@@ -529,7 +551,7 @@ mod tests {
     #[test]
     fn validate_reports_a_loose_leaf() {
         let scene = random_scene(9, 40);
-        let mut bvh = SahBvh::new(&scene.objects, 16);
+        let mut bvh = SahBvh::new(&scene.objects, SahOptions::default());
         assert!(bvh.validate().is_valid());
         let last = bvh.nodes.len() - 1;
         bvh.nodes[last].bounds = bvh.nodes[last].bounds.expanded(1.0);

@@ -77,7 +77,8 @@ impl Simd {
 pub struct WideOptions {
     /// Children per node: 4 or 8.
     pub width: u32,
-    /// The binary hierarchy it is collapsed from.
+    /// The binary hierarchy it is collapsed from; by default with
+    /// [`OBJECT_COST`].
     pub sah: super::SahOptions,
     /// The box-test path.
     pub simd: Simd,
@@ -87,11 +88,22 @@ impl Default for WideOptions {
     fn default() -> WideOptions {
         WideOptions {
             width: 4,
-            sah: super::SahOptions::default(),
+            sah: super::SahOptions {
+                object_cost: OBJECT_COST,
+                ..super::SahOptions::default()
+            },
             simd: Simd::Auto,
         }
     }
 }
+
+/// The object test cost, in box tests, of the binary build a wide BVH is
+/// collapsed from by default: one node visit tests all its children's boxes
+/// at once, so an object test is worth more of them than in the binary
+/// tree, and smaller leaves pay (measured: primary rays of six scenes at
+/// 640x512 take 4 to 32 % fewer instructions than with the binary tree's
+/// cost of 1; with 8, within 1 % of 4; with 2, up to 5 % more).
+pub const OBJECT_COST: u32 = 4;
 
 /// A child slot: an interior node (`count == 0`, `child` its index) or a
 /// leaf (`count` objects from `order[child]`).
@@ -572,6 +584,7 @@ impl<const W: usize> Accelerator for WideBvh<'_, W> {
             "max_depth": self.depth,
             "objects": self.objects.len(),
             "bins": self.build.bins,
+            "object_cost": self.build.object_cost,
             "bytes": std::mem::size_of_val(self.nodes.as_slice()) + std::mem::size_of_val(self.order.as_slice()),
         })
     }
@@ -581,7 +594,7 @@ impl<const W: usize> Accelerator for WideBvh<'_, W> {
 /// for, or the scalar one where the processor lacks it; `stats` says which).
 pub fn build<'s>(objects: &'s [Primitive], options: WideOptions) -> Box<dyn Accelerator + 's> {
     let simd = options.simd.resolve();
-    let binary = SahBvh::new(objects, options.sah.bins);
+    let binary = SahBvh::new(objects, options.sah);
     match options.width {
         8 => Box::new(WideBvh::<8>::collapse(binary, simd, options.sah)),
         _ => Box::new(WideBvh::<4>::collapse(binary, simd, options.sah)),
