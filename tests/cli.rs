@@ -402,6 +402,13 @@ fn stats_prints_the_structure_report() {
     assert_eq!(report["accel"], "bvh-wide");
     assert_eq!(report["objects"], 7382);
     assert!(report["build_seconds"].as_f64().is_some());
+    // The wide BVH's shape: width, the build's object cost, leaf sizes.
+    assert_eq!(report["width"], 4);
+    assert_eq!(report["object_cost"], 4);
+    let leaves = report["leaves"].as_f64().unwrap();
+    let mean_leaf = report["mean_leaf_objects"].as_f64().unwrap();
+    assert!((leaves * mean_leaf - 7382.0).abs() < 1e-6, "{report}");
+    assert!(report["max_leaf_objects"].as_f64().unwrap() >= mean_leaf);
     // All the memory of the method: the BVH, the beams' octree and links,
     // its cells and the camera's view of the objects.
     let beam = &report["beam"];

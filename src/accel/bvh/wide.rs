@@ -569,17 +569,21 @@ impl<const W: usize> Accelerator for WideBvh<'_, W> {
 
     fn structure(&self) -> serde_json::Value {
         let lanes: u64 = self.nodes.iter().map(|n| n.len as u64).sum();
-        let leaves: u64 = self
+        let leaf_sizes: Vec<u32> = self
             .nodes
             .iter()
             .flat_map(|n| n.slots[..n.len as usize].iter())
             .filter(|s| s.count > 0)
-            .count() as u64;
+            .map(|s| s.count)
+            .collect();
+        let leaves = leaf_sizes.len();
         serde_json::json!({
             "width": W,
             "simd": self.simd.name(),
             "nodes": self.nodes.len(),
             "leaves": leaves,
+            "mean_leaf_objects": self.order.len() as f64 / leaves.max(1) as f64,
+            "max_leaf_objects": leaf_sizes.iter().max().copied().unwrap_or(0),
             "mean_children": lanes as f64 / self.nodes.len().max(1) as f64,
             "max_depth": self.depth,
             "objects": self.objects.len(),
