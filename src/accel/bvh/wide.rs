@@ -153,12 +153,13 @@ struct LaneTest {
 
 impl LaneTest {
     fn new(test: &BoxTest) -> LaneTest {
-        let plane = |axis: usize, upper: bool| 2 * axis + upper as usize;
+        // The near plane is the upper one along a negative direction.
+        let [x, y, z] = test.negative.map(usize::from);
         LaneTest {
             origin: [test.origin.x, test.origin.y, test.origin.z],
             inv_dir: [test.inv_dir.x, test.inv_dir.y, test.inv_dir.z],
-            near: std::array::from_fn(|axis| plane(axis, test.negative[axis])),
-            far: std::array::from_fn(|axis| plane(axis, !test.negative[axis])),
+            near: [x, 2 + y, 4 + z],
+            far: [1 - x, 3 - y, 5 - z],
             t_min: test.t_min,
         }
     }
@@ -475,30 +476,37 @@ impl<const W: usize> WideBvh<'_, W> {
         let mut stack = [const { std::mem::MaybeUninit::<(Slot, f64)>::uninit() }; LEVELS * 7];
         let mut top = 0;
         let mut current = Slot { child: 0, count: 0 };
-        loop {
-            counters.traversal_steps += 1;
+        // The node counters, kept in registers and added once at the end.
+        let (mut steps, mut leaves, mut nodes, mut boxes) = (0u64, 0u64, 0u64, 0u64);
+        'walk: loop {
+            steps += 1;
             if current.count > 0 {
-                counters.leaves_visited += 1;
+                leaves += 1;
                 let first = current.child as usize;
                 let objects = &self.order[first..first + current.count as usize];
                 if query.test_each(objects, &mut cull, counters).is_break() {
-                    return;
+                    break 'walk;
                 }
             } else {
                 let node = &self.nodes[current.child as usize];
-                counters.node_visits += 1;
-                counters.box_tests += node.len as u64;
-                let (mut entered, enter) = {
-                    let mut enter = [0.0; W];
-                    let entered = slabs::<L, W>(node, &lanes, cull, &mut enter);
-                    (entered & ((1 << node.len) - 1), enter)
-                };
+                nodes += 1;
+                boxes += node.len as u64;
+                let mut enter = [0.0; W];
+                let mut entered =
+                    slabs::<L, W>(node, &lanes, cull, &mut enter) & ((1 << node.len) - 1);
                 if entered != 0 {
-                    // The children entered, nearest first (ties in lane
-                    // order), or in lane order for a query that does not
-                    // gain from it; all but the first pushed, farthest first.
-                    let mut hit = [(Slot::default(), 0.0f64); W];
-                    let mut n = 0;
+                    let lane = entered.trailing_zeros() as usize;
+                    entered &= entered - 1;
+                    if entered == 0 {
+                        current = node.slots[lane];
+                        continue;
+                    }
+                    // Two or more children entered: nearest first (ties in
+                    // lane order), or in lane order for a query that does
+                    // not gain from it; all but the first pushed, farthest
+                    // first.
+                    let mut hit = [(node.slots[lane], enter[lane]); W];
+                    let mut n = 1;
                     while entered != 0 {
                         let lane = entered.trailing_zeros() as usize;
                         entered &= entered - 1;
@@ -522,7 +530,7 @@ impl<const W: usize> WideBvh<'_, W> {
             // Resume at the nearest pending child not culled since it was pushed.
             loop {
                 if top == 0 {
-                    return;
+                    break 'walk;
                 }
                 top -= 1;
                 // SAFETY: every entry below `top` was written before.
@@ -533,6 +541,10 @@ impl<const W: usize> WideBvh<'_, W> {
                 }
             }
         }
+        counters.traversal_steps += steps;
+        counters.leaves_visited += leaves;
+        counters.node_visits += nodes;
+        counters.box_tests += boxes;
     }
 }
 
