@@ -7,7 +7,7 @@
 # paper scenes, at 640x480 and 1280x1024 with 1 spp (medians of 3), then at
 # 1280x1024 with 16 spp the default against bvh-wide, the fastest
 # ray-by-ray method (one run each). Writes docs/bench/beam-all/. Build with
-# the `embree` feature (Debian's libembree-dev). About half an hour on two
+# the `embree` feature (Debian's libembree-dev). About six minutes on two
 # cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
