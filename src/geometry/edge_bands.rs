@@ -55,9 +55,19 @@ pub fn crosses(prev: (f64, f64), cur: (f64, f64), pu: f64, pv: f64) -> bool {
 }
 
 /// The even–odd crossing test of `(pu, pv)` against the closed outline
-/// `points`, edge by edge.
+/// `points`, edge by edge ([`crosses_each_edge`]; a triangle's three edges
+/// unrolled, the same crossings).
 #[inline]
 pub fn crosses_all(points: &[(f64, f64)], pu: f64, pv: f64) -> bool {
+    if let &[a, b, c] = points {
+        return crosses(c, a, pu, pv) ^ crosses(a, b, pu, pv) ^ crosses(b, c, pu, pv);
+    }
+    crosses_each_edge(points, pu, pv)
+}
+
+/// The even–odd crossing test, edge by edge in a loop.
+#[inline]
+fn crosses_each_edge(points: &[(f64, f64)], pu: f64, pv: f64) -> bool {
     let mut inside = false;
     let mut prev = points[points.len() - 1];
     for &cur in points {
@@ -413,6 +423,35 @@ mod tests {
                 let points = star(&mut rng, n);
                 let q = queries(&mut rng, &points, 2000);
                 check(&points, &q, &format!("star of {n}"));
+            }
+        }
+    }
+
+    #[test]
+    fn the_unrolled_triangle_test_answers_as_the_edge_loop() {
+        let mut rng = Rng(23);
+        let mut triangles: Vec<Vec<(f64, f64)>> = (0..200)
+            .map(|_| {
+                (0..3)
+                    .map(|_| (rng.unit() * 2.0 - 1.0, rng.unit() * 2.0 - 1.0))
+                    .collect()
+            })
+            .collect();
+        // Degenerate ones: collinear, a repeated vertex, a point, edges
+        // along u and v.
+        triangles.extend([
+            vec![(0.0, 0.0), (0.5, 0.5), (1.0, 1.0)],
+            vec![(0.0, 0.0), (0.0, 0.0), (1.0, 0.5)],
+            vec![(0.3, 0.3); 3],
+            vec![(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)],
+        ]);
+        for t in &triangles {
+            for (u, v) in queries(&mut rng, t, 200) {
+                assert_eq!(
+                    crosses_all(t, u, v),
+                    crosses_each_edge(t, u, v),
+                    "{t:?} at ({u:e}, {v:e})"
+                );
             }
         }
     }
