@@ -55,15 +55,13 @@ impl PrimaryVisibility for RayByRay<'_> {
         stats: &mut TraceStats,
         mut traces: Option<&mut [SampleTrace]>,
     ) {
-        let work =
-            |stats: &TraceStats| stats.primary.intersection_tests + stats.primary.traversal_steps;
         let (bw, bh) = self.accel.block();
         if (bw, bh) == (1, 1) {
             for (i, ((a, b), slot)) in tile.cells().zip(hits.iter_mut()).enumerate() {
-                let before = work(stats);
+                let before = stats.primary;
                 *slot = self.accel.intersect(&grid.ray(a, b), &mut stats.primary);
                 if let Some(traces) = traces.as_deref_mut() {
-                    traces[i].cost = (work(stats) - before).min(u32::MAX as u64) as u32;
+                    traces[i].cost = stats.primary.work_since(&before);
                 }
             }
             return;
@@ -82,10 +80,10 @@ impl PrimaryVisibility for RayByRay<'_> {
                 );
                 rays.clear();
                 rays.extend(cells.iter().map(|&(a, b)| grid.ray(a, b)));
-                let before = work(stats);
+                let before = stats.primary.work();
                 let out = &mut block_hits[..cells.len()];
                 self.accel.intersect_block(&rays, out, &mut stats.primary);
-                let cost = (work(stats) - before) / cells.len() as u64;
+                let cost = (stats.primary.work() - before) / cells.len() as u64;
                 for (&(a, b), hit) in cells.iter().zip(out.iter()) {
                     let slot = tile.slot(a, b);
                     hits[slot] = *hit;

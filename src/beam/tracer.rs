@@ -316,13 +316,13 @@ impl TileTrace<'_> {
             self.stats.beam.rays_handed_off += 1;
             let ray = self.ray(s);
             let counters = &mut self.stats.primary;
-            let before = counters.intersection_tests + counters.traversal_steps;
+            let before = counters.work();
             self.best[s] = if tested {
                 walk.trace_after(cell, &ray, self.best[s], counters)
             } else {
                 walk.trace_from(cell, &ray, self.best[s], counters)
             };
-            let cost = counters.intersection_tests + counters.traversal_steps - before;
+            let cost = counters.work() - before;
             self.charge(s, cost, id);
         });
         stop_timer(timer, &mut self.stats.beam.handoff_nanos);

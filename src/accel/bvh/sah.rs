@@ -10,10 +10,10 @@
 //! unless keeping it as a leaf (`c * |objects|`) is no dearer: leaf sizes
 //! come from the cost model, whose object test cost `c`
 //! ([`SahOptions::object_cost`], in box tests) is `OBJECT_TEST_COST` unless
-//! a caller asks otherwise (the wide BVH, whose box tests are cheaper). From depth
-//! [`DEPTH_LIMIT`] on, a split divides the objects at their median instead,
-//! so the depth never exceeds `DEPTH_LIMIT + 32`. Large nodes build their
-//! two subtrees in parallel (`rayon::join`).
+//! a caller asks otherwise (the wide BVH, whose box tests are cheaper).
+//! From depth [`DEPTH_LIMIT`] on, a split divides the objects at their
+//! median instead, so the depth never exceeds `DEPTH_LIMIT + 32`. Large
+//! nodes build their two subtrees in parallel (`rayon::join`).
 //!
 //! Layout: nodes in depth-first preorder; an interior node's first child
 //! follows it and its second is `offset` nodes after it; a leaf's objects are
@@ -159,8 +159,8 @@ impl<'s> SahBvh<'s> {
     #[inline]
     /// The objects, the nodes in preorder and the objects in leaf order, for
     /// the wide hierarchy collapsed from this one.
-    pub(super) fn into_parts(self) -> (&'s [Primitive], Vec<SahNode>, Vec<u32>) {
-        (self.objects, self.nodes, self.order)
+    pub(super) fn into_parts(self) -> (&'s [Primitive], Vec<SahNode>, Vec<u32>, SahOptions) {
+        (self.objects, self.nodes, self.order, self.options)
     }
 
     fn children(&self, index: usize) -> (usize, usize) {

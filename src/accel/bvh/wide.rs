@@ -175,6 +175,7 @@ pub struct WideBvh<'s, const W: usize> {
     /// Depth of the deepest node, the root at depth 0.
     depth: usize,
     simd: Simd,
+    /// The options the binary tree was built with (as clamped there).
     build: super::SahOptions,
 }
 
@@ -185,8 +186,8 @@ const LEVELS: usize = 81;
 impl<'s, const W: usize> WideBvh<'s, W> {
     /// Collapses `binary` into nodes of `W` children, tested by `simd`
     /// (resolved; the caller checks the processor has it).
-    fn collapse(binary: SahBvh<'s>, simd: Simd, build: super::SahOptions) -> WideBvh<'s, W> {
-        let (objects, binary_nodes, order) = binary.into_parts();
+    fn collapse(binary: SahBvh<'s>, simd: Simd) -> WideBvh<'s, W> {
+        let (objects, binary_nodes, order, build) = binary.into_parts();
         let mut wide = WideBvh {
             objects,
             nodes: Vec::new(),
@@ -612,7 +613,7 @@ pub fn build<'s>(objects: &'s [Primitive], options: WideOptions) -> Box<dyn Acce
     let simd = options.simd.resolve();
     let binary = SahBvh::new(objects, options.sah);
     match options.width {
-        8 => Box::new(WideBvh::<8>::collapse(binary, simd, options.sah)),
-        _ => Box::new(WideBvh::<4>::collapse(binary, simd, options.sah)),
+        8 => Box::new(WideBvh::<8>::collapse(binary, simd)),
+        _ => Box::new(WideBvh::<4>::collapse(binary, simd)),
     }
 }
