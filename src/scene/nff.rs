@@ -14,6 +14,19 @@
 use super::{Camera, CameraError, Light, Material, Scene, View};
 use crate::geometry::{Cone, ConeDefect, Polygon, PolygonDefect, Primitive, Sphere};
 use crate::math::Vec3;
+use std::fmt::Display;
+
+/// What a token was expected to be: a phrase and one more word ("cone
+/// base" and "x"), joined only when an error message is written, not for
+/// every number read.
+#[derive(Clone, Copy)]
+struct Then<D>(D, &'static str);
+
+impl<D: Display> Display for Then<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} {}", self.0, self.1)
+    }
+}
 
 /// Largest vertex count accepted for one polygon.
 pub const MAX_VERTICES: u64 = 1 << 20;
@@ -254,7 +267,7 @@ impl<'a> Parser<'a> {
         }
     }
 
-    fn expect_token(&mut self, expected: &str) -> Result<Token<'a>> {
+    fn expect_token(&mut self, expected: impl Display) -> Result<Token<'a>> {
         match self.next()? {
             Some(t) => Ok(t),
             None => Err(self.error_at(
@@ -267,7 +280,7 @@ impl<'a> Parser<'a> {
         }
     }
 
-    fn number(&mut self, expected: &str) -> Result<f64> {
+    fn number(&mut self, expected: impl Display + Copy) -> Result<f64> {
         let token = self.expect_token(expected)?;
         let value: f64 = token.text.parse().map_err(|_| {
             self.error(
@@ -300,18 +313,18 @@ impl<'a> Parser<'a> {
         Ok(value)
     }
 
-    fn vec3(&mut self, expected: &str) -> Result<Vec3> {
+    fn vec3(&mut self, expected: impl Display + Copy) -> Result<Vec3> {
         Ok(Vec3::new(
-            self.number(&format!("{expected} x"))?,
-            self.number(&format!("{expected} y"))?,
-            self.number(&format!("{expected} z"))?,
+            self.number(Then(expected, "x"))?,
+            self.number(Then(expected, "y"))?,
+            self.number(Then(expected, "z"))?,
         ))
     }
 
     /// A whole number in `1..=max`; `bad` builds the error for out-of-range values.
     fn count(
         &mut self,
-        expected: &str,
+        expected: impl Display + Copy,
         min: u64,
         max: u64,
         bad: fn(String, u64) -> ParseErrorKind,
@@ -432,17 +445,14 @@ pub fn parse(bytes: &[u8], file: &str, options: &ParseOptions) -> Result<Scene> 
             "p" | "pp" => {
                 let patch = token.text == "pp";
                 let what = if patch { "patch" } else { "polygon" };
-                let n = p.count(
-                    &format!("{what} vertex count"),
-                    3,
-                    MAX_VERTICES,
-                    |found, max| ParseErrorKind::BadVertexCount { found, max },
-                )?;
+                let n = p.count(Then(what, "vertex count"), 3, MAX_VERTICES, |found, max| {
+                    ParseErrorKind::BadVertexCount { found, max }
+                })?;
                 // Grows with what is actually read, never from the count alone.
                 let mut vertices = Vec::with_capacity(n.min(1024) as usize);
                 let mut normals = Vec::with_capacity(if patch { n.min(1024) as usize } else { 0 });
                 for _ in 0..n {
-                    vertices.push(p.vec3(&format!("{what} vertex"))?);
+                    vertices.push(p.vec3(Then(what, "vertex"))?);
                     if patch {
                         normals.push(p.vec3("patch vertex normal")?);
                     }
