@@ -642,22 +642,6 @@ fn sphere_row(camera: &Camera, centre: Vec3, threshold: f64, y: f64) -> Span {
     ((-b + root) / a - grow, (-b - root) / a + grow)
 }
 
-/// `(min, max)` corners of the bounding box of some points.
-fn bounding_box(points: impl Iterator<Item = Point>) -> (Point, Point) {
-    points.fold(
-        (
-            (f64::INFINITY, f64::INFINITY),
-            (f64::NEG_INFINITY, f64::NEG_INFINITY),
-        ),
-        |(lo, hi), p| {
-            (
-                (lo.0.min(p.0), lo.1.min(p.1)),
-                (hi.0.max(p.0), hi.1.max(p.1)),
-            )
-        },
-    )
-}
-
 /// An axis-aligned screen rectangle, or the whole screen.
 #[derive(Clone, Copy)]
 pub struct ScreenRectangle {
@@ -695,25 +679,38 @@ fn slack(lo: Point, hi: Point) -> f64 {
 
 /// The screen rectangle holding the projection of `bounds`, grown by a
 /// relative 10^-9 (the whole screen when the box reaches the eye plane).
+///
+/// Each corner is projected as [`Camera::project_direction`] projects its
+/// direction from the eye, to the bit: a corner's dot product with a camera
+/// axis is the sum, in [`Vec3::dot`]'s order, of one of two products per
+/// coordinate, and those six products per camera axis (and the four sums
+/// of the first two coordinates) are computed once for all eight corners.
 fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
     let everything = ScreenRectangle {
         min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
         max: (f64::INFINITY, f64::INFINITY),
     };
-    let pick = |bit: bool, lo: f64, hi: f64| if bit { hi } else { lo };
-    let mut corners = [(0.0, 0.0); 8];
-    for (i, corner) in corners.iter_mut().enumerate() {
-        let c = Vec3::new(
-            pick(i & 1 != 0, bounds.min.x, bounds.max.x),
-            pick(i & 2 != 0, bounds.min.y, bounds.max.y),
-            pick(i & 4 != 0, bounds.min.z, bounds.max.z),
-        );
-        match camera.project_direction(c - camera.eye) {
-            Some(p) => *corner = p,
-            None => return everything,
+    let (near, far) = (bounds.min - camera.eye, bounds.max - camera.eye);
+    // Corner `i` takes the upper bound on axis `k` where bit `k` of `i` is set.
+    let dots = |axis: Vec3| -> [f64; 8] {
+        let terms = |k: usize| [near[k] * axis[k], far[k] * axis[k]];
+        let (x, y, z) = (terms(0), terms(1), terms(2));
+        let xy = [x[0] + y[0], x[1] + y[0], x[0] + y[1], x[1] + y[1]];
+        std::array::from_fn(|i| xy[i & 3] + z[i >> 2])
+    };
+    let (depth, right, up) = (dots(camera.forward), dots(camera.right), dots(camera.up));
+    let (mut min, mut max) = (
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for i in 0..8 {
+        if depth[i] <= 0.0 || depth[i].is_nan() {
+            return everything;
         }
+        let p = (right[i] / depth[i], up[i] / depth[i]);
+        min = (min.0.min(p.0), min.1.min(p.1));
+        max = (max.0.max(p.0), max.1.max(p.1));
     }
-    let (min, max) = bounding_box(corners.into_iter());
     let grow = slack(min, max);
     ScreenRectangle {
         min: (min.0 - grow, min.1 - grow),
@@ -758,6 +755,73 @@ mod tests {
         Cone::new(c - half, base_radius, c + half, apex_radius)
             .ok()
             .map(Primitive::Cone)
+    }
+
+    /// `(min, max)` corners of the bounding box of some points.
+    fn bounding_box(points: impl Iterator<Item = Point>) -> (Point, Point) {
+        points.fold(
+            (
+                (f64::INFINITY, f64::INFINITY),
+                (f64::NEG_INFINITY, f64::NEG_INFINITY),
+            ),
+            |(lo, hi), p| {
+                (
+                    (lo.0.min(p.0), lo.1.min(p.1)),
+                    (hi.0.max(p.0), hi.1.max(p.1)),
+                )
+            },
+        )
+    }
+
+    #[test]
+    fn screen_rectangles_project_every_corner_as_the_camera_does() {
+        let mut rng = SplitMix64(41);
+        let mut cameras = 0;
+        while cameras < 20 {
+            let view = View {
+                from: rng.in_cube(4.0),
+                at: rng.in_cube(1.0),
+                up: rng.direction(),
+                angle_degrees: rng.range(10.0, 150.0),
+                hither: 0.0,
+                width: 32,
+                height: 32,
+            };
+            let Ok(camera) = Camera::from_view(&view) else {
+                continue;
+            };
+            cameras += 1;
+            for _ in 0..200 {
+                let (a, b) = (rng.in_cube(3.0), rng.in_cube(3.0));
+                let bounds = Aabb::new(a.min(b), a.max(b));
+                let pick = |bit: bool, lo: f64, hi: f64| if bit { hi } else { lo };
+                let corners: Option<Vec<Point>> = (0..8)
+                    .map(|i| {
+                        let c = Vec3::new(
+                            pick(i & 1 != 0, bounds.min.x, bounds.max.x),
+                            pick(i & 2 != 0, bounds.min.y, bounds.max.y),
+                            pick(i & 4 != 0, bounds.min.z, bounds.max.z),
+                        );
+                        camera.project_direction(c - camera.eye)
+                    })
+                    .collect();
+                let got = screen_rectangle(&camera, &bounds);
+                let bits =
+                    |r: ScreenRectangle| [r.min.0, r.min.1, r.max.0, r.max.1].map(f64::to_bits);
+                match corners {
+                    None => assert_eq!(got.min, (f64::NEG_INFINITY, f64::NEG_INFINITY)),
+                    Some(corners) => {
+                        let (lo, hi) = bounding_box(corners.into_iter());
+                        let grow = slack(lo, hi);
+                        let expected = ScreenRectangle {
+                            min: (lo.0 - grow, lo.1 - grow),
+                            max: (hi.0 + grow, hi.1 + grow),
+                        };
+                        assert_eq!(bits(got), bits(expected), "{bounds:?}");
+                    }
+                }
+            }
+        }
     }
 
     /// Spheres, triangles, tilted squares, L shapes, stars and cones around
