@@ -124,12 +124,23 @@ impl BeamCells {
     }
 }
 
-/// Each object's place in the order of `key[object]`, ties by object.
+/// Each object's place in the order of `key[object]` by [`f64::total_cmp`],
+/// ties by object. The keys are sorted with their objects as integer pairs
+/// (`total_cmp`'s own map of a float's bits to a signed integer), so that
+/// the sort compares in registers instead of looking keys up.
 pub fn rank_by(key: &[f64]) -> Vec<u32> {
-    let mut order: Vec<u32> = (0..key.len() as u32).collect();
-    order.sort_by(|&a, &b| key[a as usize].total_cmp(&key[b as usize]).then(a.cmp(&b)));
+    let total_order = |x: f64| {
+        let bits = x.to_bits() as i64;
+        bits ^ (((bits >> 63) as u64) >> 1) as i64
+    };
+    let mut order: Vec<(i64, u32)> = key
+        .iter()
+        .zip(0..)
+        .map(|(&k, o)| (total_order(k), o))
+        .collect();
+    order.sort_unstable();
     let mut rank = vec![0; key.len()];
-    for (place, &o) in order.iter().enumerate() {
+    for (place, &(_, o)) in order.iter().enumerate() {
         rank[o as usize] = place as u32;
     }
     rank
@@ -141,6 +152,29 @@ mod tests {
     use crate::accel::octree::OctreeOptions;
     use crate::geometry::{Primitive, Sphere};
     use crate::random::SplitMix64;
+
+    #[test]
+    fn ranks_follow_total_cmp_with_ties_by_object() {
+        let mut rng = SplitMix64(3);
+        let mut key: Vec<f64> = (0..500)
+            .map(|_| (rng.range(-4.0, 4.0) * 4.0).round())
+            .collect();
+        key.extend([
+            0.0,
+            -0.0,
+            f64::NAN,
+            -f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e-310,
+        ]);
+        let mut expected: Vec<u32> = (0..key.len() as u32).collect();
+        expected.sort_by(|&a, &b| key[a as usize].total_cmp(&key[b as usize]).then(a.cmp(&b)));
+        let rank = rank_by(&key);
+        for (place, &o) in expected.iter().enumerate() {
+            assert_eq!(rank[o as usize], place as u32, "{}", key[o as usize]);
+        }
+    }
 
     fn tree() -> Octree {
         let mut rng = SplitMix64(11);

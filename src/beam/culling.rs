@@ -56,7 +56,9 @@ pub struct CameraView {
     pub rank: Vec<u32>,
     /// The screen rectangle of every octree node's box grown by the
     /// octree's margin: a ray through a point outside it does not pass
-    /// through the node.
+    /// through the node. A leaf of one object has that object's rectangle
+    /// instead (a ray through a point outside it meets none of the leaf's
+    /// objects), an empty leaf [`ScreenRectangle::NOTHING`].
     pub node_rectangles: Vec<ScreenRectangle>,
 }
 
@@ -74,11 +76,6 @@ impl CameraView {
             .collect();
         let rank = rank_by(&near);
         let by_distance = cells.sorted_by_rank(&rank);
-        let node_rectangles = tree
-            .nodes
-            .iter()
-            .map(|node| screen_rectangle(camera, &node.bounds.expanded(tree.margin)))
-            .collect();
         let mut edges = Vec::new();
         let size = tree.root().bounds.diagonal();
         let silhouettes: Vec<Silhouette> = objects
@@ -97,7 +94,7 @@ impl CameraView {
         // Cutting a rectangle of a few pixels gains no rows worth the cut.
         let pixel = camera.lattice_point(1.0, 0.0, 1).0 - camera.lattice_point(0.0, 0.0, 1).0;
         let small = CUT_ABOVE_PIXELS * pixel;
-        let rectangles = tree
+        let rectangles: Vec<ScreenRectangle> = tree
             .object_bounds
             .iter()
             .zip(&silhouettes)
@@ -130,6 +127,16 @@ impl CameraView {
                         rectangle.max.1.min(seen_hi.1 + grow),
                     ),
                 }
+            })
+            .collect();
+        let node_rectangles = tree
+            .nodes
+            .iter()
+            .zip(0..)
+            .map(|(node, id)| match (node.is_leaf(), tree.objects(id)) {
+                (true, []) => ScreenRectangle::NOTHING,
+                (true, &[o]) => rectangles[o as usize],
+                _ => screen_rectangle(camera, &node.bounds.expanded(tree.margin)),
             })
             .collect();
         CameraView {
