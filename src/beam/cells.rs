@@ -114,11 +114,22 @@ impl BeamCells {
     }
 
     /// The cells' lists, each sorted by `rank[object]` (distinct ranks,
-    /// as [`rank_by`] gives them).
+    /// as [`rank_by`] gives them), as `(rank, object)` integers compared in
+    /// registers instead of ranks looked up.
     pub fn sorted_by_rank(&self, rank: &[u32]) -> Vec<u32> {
         let mut table = self.objects.clone();
+        let mut keyed = Vec::new();
         for &(from, to) in self.ranges.iter().filter(|r| r.0 < r.1) {
-            table[from as usize..to as usize].sort_unstable_by_key(|&o| rank[o as usize]);
+            let list = &mut table[from as usize..to as usize];
+            keyed.clear();
+            keyed.extend(
+                list.iter()
+                    .map(|&o| (rank[o as usize] as u64) << 32 | o as u64),
+            );
+            keyed.sort_unstable();
+            for (slot, &key) in list.iter_mut().zip(&keyed) {
+                *slot = key as u32;
+            }
         }
         table
     }
