@@ -785,16 +785,8 @@ mod tests {
         let mut rng = SplitMix64(41);
         let mut cameras = 0;
         while cameras < 20 {
-            let view = View {
-                from: rng.in_cube(4.0),
-                at: rng.in_cube(1.0),
-                up: rng.direction(),
-                angle_degrees: rng.range(10.0, 150.0),
-                hither: 0.0,
-                width: 32,
-                height: 32,
-            };
-            let Ok(camera) = Camera::from_view(&view) else {
+            let (from, at) = (rng.in_cube(4.0), rng.in_cube(1.0));
+            let Some(camera) = random_camera(from, at, &mut rng) else {
                 continue;
             };
             cameras += 1;
@@ -886,8 +878,16 @@ mod tests {
         at: Vec3,
         rng: &mut SplitMix64,
     ) -> Option<(Camera, CameraView)> {
+        let camera = random_camera(from, at, rng)?;
         let tree = Octree::build(objects, OctreeOptions::default());
         let cells = BeamCells::new(&tree, 16);
+        let culling = CameraView::new(&camera, objects, &tree, &cells);
+        Some((camera, culling))
+    }
+
+    /// A 32x32 camera from `from` towards `at`, random up and angle; `None`
+    /// if degenerate.
+    fn random_camera(from: Vec3, at: Vec3, rng: &mut SplitMix64) -> Option<Camera> {
         let view = View {
             from,
             at,
@@ -897,9 +897,7 @@ mod tests {
             width: 32,
             height: 32,
         };
-        let camera = Camera::from_view(&view).ok()?;
-        let culling = CameraView::new(&camera, objects, &tree, &cells);
-        Some((camera, culling))
+        Camera::from_view(&view).ok()
     }
 
     /// The last point towards `outside` from `inside` (where `holds` is
