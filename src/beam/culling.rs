@@ -84,12 +84,12 @@ impl CameraView {
             .map(|(o, &near)| Silhouette::new(camera, o, tree.margin, near, size, &mut edges))
             .collect();
         // The box's rectangle, cut to the part of the screen a convex
-        // silhouette leaves (a polygon reaching behind the eye has a whole-screen box).
-        let (lo, hi) = (
-            camera.lattice_point(-1.0, camera.height as f64 + 1.0, 1),
-            camera.lattice_point(camera.width as f64 + 1.0, -1.0, 1),
-        );
+        // silhouette leaves (a polygon reaching behind the eye has its box
+        // cut at the eye, see `screen_rectangle`). The screen grown by a
+        // pixel holds every sample.
+        let (lo, hi) = grown_screen(camera);
         let screen = ConvexPolygon::rectangle(lo.0, lo.1, hi.0, hi.1);
+        let longest = longest_direction(camera);
         let grow = slack(lo, hi);
         // Cutting a rectangle of a few pixels gains no rows worth the cut.
         let pixel = camera.lattice_point(1.0, 0.0, 1).0 - camera.lattice_point(0.0, 0.0, 1).0;
@@ -99,7 +99,7 @@ impl CameraView {
             .iter()
             .zip(&silhouettes)
             .map(|(b, silhouette)| {
-                let rectangle = screen_rectangle(camera, b);
+                let rectangle = screen_rectangle(camera, b, longest);
                 let Silhouette::Convex(convex) = silhouette else {
                     return rectangle;
                 };
@@ -136,7 +136,7 @@ impl CameraView {
             .map(|(node, id)| match (node.is_leaf(), tree.objects(id)) {
                 (true, []) => ScreenRectangle::NOTHING,
                 (true, &[o]) => rectangles[o as usize],
-                _ => screen_rectangle(camera, &node.bounds.expanded(tree.margin)),
+                _ => screen_rectangle(camera, &node.bounds.expanded(tree.margin), longest),
             })
             .collect();
         CameraView {
@@ -232,10 +232,13 @@ impl CameraView {
             + self.node_rectangles.len() * size_of::<ScreenRectangle>()
     }
 
-    /// Whether this view was made for `camera` (the same to the bit).
+    /// Whether this view was made for `camera` (the same to the bit, and
+    /// the same screen: the rectangles hold only the rays through it).
     pub fn is_for(&self, camera: &Camera) -> bool {
         let bits = |c: &Camera| {
-            [c.eye, c.forward, c.right, c.up].map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+            let axes = [c.eye, c.forward, c.right, c.up]
+                .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]);
+            (axes, c.pitch.to_bits(), c.width, c.height)
         };
         bits(&self.camera) == bits(camera)
     }
@@ -663,6 +666,12 @@ impl ScreenRectangle {
         max: (f64::NEG_INFINITY, f64::NEG_INFINITY),
     };
 
+    /// Holds every point.
+    const EVERYTHING: ScreenRectangle = ScreenRectangle {
+        min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        max: (f64::INFINITY, f64::INFINITY),
+    };
+
     #[inline]
     pub fn contains(&self, p: Point) -> bool {
         self.min.0 <= p.0 && p.0 <= self.max.0 && self.min.1 <= p.1 && p.1 <= self.max.1
@@ -678,6 +687,23 @@ impl ScreenRectangle {
     }
 }
 
+/// The corners of the screen grown by a pixel, which holds every sample.
+fn grown_screen(camera: &Camera) -> (Point, Point) {
+    (
+        camera.lattice_point(-1.0, camera.height as f64 + 1.0, 1),
+        camera.lattice_point(camera.width as f64 + 1.0, -1.0, 1),
+    )
+}
+
+/// The length of the longest direction `forward + right x + up y` of a
+/// point of the grown screen (at one of its corners).
+fn longest_direction(camera: &Camera) -> f64 {
+    let (lo, hi) = grown_screen(camera);
+    [lo, hi, (lo.0, hi.1), (hi.0, lo.1)]
+        .iter()
+        .fold(0.0f64, |m, p| m.max(camera.direction(p.0, p.1).length()))
+}
+
 /// A tolerance for screen coordinates up to these corners: far above their
 /// rounding, like the beams' own.
 fn slack(lo: Point, hi: Point) -> f64 {
@@ -685,18 +711,22 @@ fn slack(lo: Point, hi: Point) -> f64 {
 }
 
 /// The screen rectangle holding the projection of `bounds`, grown by a
-/// relative 10^-9 (the whole screen when the box reaches the eye plane).
+/// relative 10^-9, for the rays through screen points whose directions
+/// `forward + right x + up y` are at most `longest` long.
+///
+/// A box reaching the eye plane is cut to its part at least `D / longest`
+/// in front of the eye, `D` its distance from the eye (the whole screen
+/// when that is 0): a ray of such a screen point that meets the box at
+/// distance `t >= D` from the eye is there `t / |direction| >= D / longest`
+/// in front of it. That part's corners are the box's corners beyond the cut
+/// and the points where its edges cross it.
 ///
 /// Each corner is projected as [`Camera::project_direction`] projects its
 /// direction from the eye, to the bit: a corner's dot product with a camera
 /// axis is the sum, in [`Vec3::dot`]'s order, of one of two products per
 /// coordinate, and those six products per camera axis (and the four sums
 /// of the first two coordinates) are computed once for all eight corners.
-fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
-    let everything = ScreenRectangle {
-        min: (f64::NEG_INFINITY, f64::NEG_INFINITY),
-        max: (f64::INFINITY, f64::INFINITY),
-    };
+fn screen_rectangle(camera: &Camera, bounds: &Aabb, longest: f64) -> ScreenRectangle {
     let (near, far) = (bounds.min - camera.eye, bounds.max - camera.eye);
     // Corner `i` takes the upper bound on axis `k` where bit `k` of `i` is set.
     let dots = |axis: Vec3| -> [f64; 8] {
@@ -712,13 +742,60 @@ fn screen_rectangle(camera: &Camera, bounds: &Aabb) -> ScreenRectangle {
     );
     for i in 0..8 {
         if depth[i] <= 0.0 || depth[i].is_nan() {
-            return everything;
+            return cut_at_eye(camera, bounds, longest, [depth, right, up]);
         }
         let p = (right[i] / depth[i], up[i] / depth[i]);
         min = (min.0.min(p.0), min.1.min(p.1));
         max = (max.0.max(p.0), max.1.max(p.1));
     }
     let grow = slack(min, max);
+    ScreenRectangle {
+        min: (min.0 - grow, min.1 - grow),
+        max: (max.0 + grow, max.1 + grow),
+    }
+}
+
+/// [`screen_rectangle`] of a box reaching the eye plane, from its corners'
+/// depths and screen coordinates times depth.
+#[cold]
+fn cut_at_eye(
+    camera: &Camera,
+    bounds: &Aabb,
+    longest: f64,
+    [depth, right, up]: [[f64; 8]; 3],
+) -> ScreenRectangle {
+    let cut = bounds.distance_to(camera.eye) / longest * (1.0 - 1e-6);
+    if cut <= 0.0 || cut.is_nan() || depth.iter().any(|d| d.is_nan()) {
+        return ScreenRectangle::EVERYTHING;
+    }
+    let (mut min, mut max) = (
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    let mut add = |p: Point| {
+        min = (min.0.min(p.0), min.1.min(p.1));
+        max = (max.0.max(p.0), max.1.max(p.1));
+    };
+    for i in 0..8 {
+        if depth[i] >= cut {
+            add((right[i] / depth[i], up[i] / depth[i]));
+        }
+        // The edges from corner `i` to the corners one upper bound further.
+        for j in (0..3).map(|k| i | 1 << k).filter(|&j| j != i) {
+            if (depth[i] < cut) != (depth[j] < cut) {
+                let s = (cut - depth[i]) / (depth[j] - depth[i]);
+                let at = |v: &[f64; 8]| (v[i] + s * (v[j] - v[i])) / cut;
+                add((at(&right), at(&up)));
+            }
+        }
+    }
+    if min.0 > max.0 {
+        return ScreenRectangle::NOTHING;
+    }
+    // The crossings' rounding: a few units in the last place of the
+    // corners' products, over `cut`.
+    let magnitude = right.iter().chain(&up).fold(0.0f64, |m, v| m.max(v.abs()));
+    let grow = slack(min, max) + 1e-9 * magnitude / cut;
     ScreenRectangle {
         min: (min.0 - grow, min.1 - grow),
         max: (max.0 + grow, max.1 + grow),
@@ -783,12 +860,13 @@ mod tests {
     #[test]
     fn screen_rectangles_project_every_corner_as_the_camera_does() {
         let mut rng = SplitMix64(41);
-        let mut cameras = 0;
+        let (mut cameras, mut cut_boxes, mut seen_points) = (0, 0, 0);
         while cameras < 20 {
             let (from, at) = (rng.in_cube(4.0), rng.in_cube(1.0));
             let Some(camera) = random_camera(from, at, &mut rng) else {
                 continue;
             };
+            let longest = longest_direction(&camera);
             cameras += 1;
             for _ in 0..200 {
                 let (a, b) = (rng.in_cube(3.0), rng.in_cube(3.0));
@@ -804,11 +882,36 @@ mod tests {
                         camera.project_direction(c - camera.eye)
                     })
                     .collect();
-                let got = screen_rectangle(&camera, &bounds);
+                let got = screen_rectangle(&camera, &bounds, longest);
                 let bits =
                     |r: ScreenRectangle| [r.min.0, r.min.1, r.max.0, r.max.1].map(f64::to_bits);
                 match corners {
-                    None => assert_eq!(got.min, (f64::NEG_INFINITY, f64::NEG_INFINITY)),
+                    None => {
+                        // Reaching the eye plane: every point of the box
+                        // seen through the grown screen is inside, points
+                        // of its faces, edges and corners among them.
+                        cut_boxes += usize::from(got.min.0 > f64::NEG_INFINITY);
+                        for _ in 0..100 {
+                            let coordinate =
+                                |rng: &mut SplitMix64, lo: f64, hi: f64| match rng.below(4) {
+                                    0 => lo,
+                                    1 => hi,
+                                    _ => rng.range(lo, hi),
+                                };
+                            let q = Vec3::new(
+                                coordinate(&mut rng, bounds.min.x, bounds.max.x),
+                                coordinate(&mut rng, bounds.min.y, bounds.max.y),
+                                coordinate(&mut rng, bounds.min.z, bounds.max.z),
+                            );
+                            let Some(p) = camera.project_direction(q - camera.eye) else {
+                                continue;
+                            };
+                            if camera.direction(p.0, p.1).length() <= longest {
+                                seen_points += 1;
+                                assert!(got.contains(p), "{bounds:?} {q:?}");
+                            }
+                        }
+                    }
                     Some(corners) => {
                         let (lo, hi) = bounding_box(corners.into_iter());
                         let grow = slack(lo, hi);
@@ -821,6 +924,8 @@ mod tests {
                 }
             }
         }
+        assert!(cut_boxes > 150, "{cut_boxes} boxes cut at the eye");
+        assert!(seen_points > 3000, "{seen_points} points of them seen");
     }
 
     /// Spheres, triangles, tilted squares, L shapes, stars and cones around
