@@ -208,6 +208,14 @@ impl CameraView {
                     EMPTY_SPAN,
                 )
             }
+            Silhouette::Convex(convex) if convex.inner == f64::INFINITY => {
+                // A bound: nothing is surely inside.
+                let mut maybe = within_rect;
+                for e in convex.edges(&self.edges) {
+                    maybe = cut(maybe, half_line(e.c + e.ny * y + convex.eps, e.nx));
+                }
+                (maybe, EMPTY_SPAN)
+            }
             Silhouette::Convex(convex) => {
                 let (mut maybe, mut inside) = (within_rect, within_rect);
                 for e in convex.edges(&self.edges) {
