@@ -14,8 +14,8 @@ use crate::render::{region_tiles, trace_tiles};
 use crate::sampling::SampleGrid;
 use crate::visibility::PrimaryVisibility;
 
-/// The side of the tiles the dump is traced in.
-pub const TILE: u32 = 16;
+/// The side of the tiles the dump is traced in (one sample per pixel).
+pub const TILE: u32 = crate::render::default_tile(1);
 
 /// The first hit of every pixel centre, row-major from the top.
 pub fn pixel_hits(grid: &SampleGrid, primary: &dyn PrimaryVisibility) -> Vec<Option<Hit>> {

@@ -533,9 +533,10 @@ struct RenderArgs {
     /// Worker threads (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_THREADS as i64))]
     threads: Option<u32>,
-    /// Screen tile side in pixels.
-    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
-    tile: u32,
+    /// Screen tile side in pixels [default: 64, halved until a tile holds
+    /// at most 65,536 samples: 64 up to 16 spp]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
+    tile: Option<u32>,
     #[command(flatten)]
     shadows: ShadowArgs,
     /// Print counters and phase times as JSON on stdout.
@@ -675,9 +676,10 @@ struct BenchArgs {
     /// Longest chain of rays, primary ray included.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DEPTH as i64))]
     max_depth: u32,
-    /// Screen tile side in pixels.
-    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
-    tile: u32,
+    /// Screen tile side in pixels [default: 64, halved until a tile holds
+    /// at most 65,536 samples: 64 up to 16 spp]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
+    tile: Option<u32>,
     /// Shadow stages of whole renders, comma-separated, compared side by
     /// side (every cell rendered with each, a row per stage; the same
     /// answers every way). One only with --primary-only, which casts no
@@ -874,16 +876,17 @@ fn run_render(args: RenderArgs) -> CliResult {
     let scene = load_scene(args.scene.as_deref(), &args.scene_args)?;
     let parse_seconds = start.elapsed().as_secs_f64();
     let (width, height) = resolution(&scene, &args.resolution);
+    let tile = args.tile.unwrap_or(render::default_tile(args.spp));
     let settings = RenderSettings {
         width,
         height,
         spp: args.spp,
         jitter_seed: args.jitter.then_some(args.seed),
         max_depth: args.max_depth,
-        tile_pixels: args.tile,
+        tile_pixels: tile,
         show: args.show,
         time_phases: args.stats,
-        region: args.region.region(width, height, args.tile)?,
+        region: args.region.region(width, height, tile)?,
         shadows: args.shadows.shadows,
         shading: args.shadows.shading,
     };

@@ -248,13 +248,23 @@ if want beam-cells; then
     fi
 fi
 
-# Screen tile side in pixels: primary visibility by beams and, for
-# comparison, by one ray-by-ray method.
+# Screen tile side in pixels: the default method's primary visibility on
+# every scene of the beam's benchmark at 1 spp (tiles of 16 to 128) and at
+# 16 spp (16 to 64, one run each), and its whole renders (16 and 64).
 if want tile; then
-    for tile in 8 16 32 64; do
-        bench "$out/tile/$tile" --primary-only \
-            --scenes "$beam_scenes" --methods beam,bvh-sah --resolutions 640x480,1280x1024 \
-            --spp 1,16 --max-objects 8 --tile "$tile"
+    all_scenes=balls-4,gears-4,lattice-12,mount-6,rings-7,teapot-6,tetra-6,tree-11
+    all_scenes=$all_scenes,balls-5,teapot-12,teapot-24,paper-random,paper-cluster
+    for tile in 16 32 64 128; do
+        bench "$out/tile/primary/$tile" --primary-only --scenes "$all_scenes" \
+            --methods beam+bvh-wide --resolutions 640x480,1280x1024 --tile "$tile"
+    done
+    for tile in 16 32 64; do
+        repeats=1 bench "$out/tile/primary-16spp/$tile" --primary-only --scenes "$all_scenes" \
+            --methods beam+bvh-wide --resolutions 1280x1024 --spp 16 --tile "$tile"
+    done
+    for tile in 16 64; do
+        bench "$out/tile/render/$tile" --scenes "$all_scenes" \
+            --methods beam+bvh-wide --resolutions 1280x1024 --tile "$tile"
     done
 fi
 

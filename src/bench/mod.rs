@@ -163,8 +163,9 @@ pub struct BenchConfig {
     pub parse: ParseOptions,
     /// Longest chain of rays, primary ray included.
     pub max_depth: u32,
-    /// Side of a screen tile in pixels.
-    pub tile_pixels: u32,
+    /// Side of a screen tile in pixels; `None`: the default for each
+    /// cell's samples per pixel ([`crate::render::default_tile`]).
+    pub tile_pixels: Option<u32>,
     /// How shadow rays are answered in whole renders: each stage a
     /// dimension of the matrix (stages unique; exactly one with
     /// `primary_only`, which casts no shadow rays).
@@ -205,7 +206,7 @@ impl BenchConfig {
             paper_octree_rule: true,
             parse: ParseOptions::default(),
             max_depth: 5,
-            tile_pixels: 16,
+            tile_pixels: None,
             shadows: vec![ShadowKind::default()],
             memory_limit: crate::limits::default_memory_limit(),
             provenance: Provenance::default(),
@@ -788,7 +789,10 @@ impl Bench {
             spp: cell.spp,
             jitter_seed: None,
             max_depth: self.config.max_depth,
-            tile_pixels: self.config.tile_pixels,
+            tile_pixels: self
+                .config
+                .tile_pixels
+                .unwrap_or(crate::render::default_tile(cell.spp)),
             show: None,
             time_phases: false,
             region: None,

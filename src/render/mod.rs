@@ -56,8 +56,26 @@ pub struct RenderSettings {
     pub shading: ShadingOrder,
 }
 
+/// Most samples in a tile of the default side: 64 pixels at 16 spp.
+pub const DEFAULT_TILE_SAMPLES: u64 = 1 << 16;
+
+/// The default side of a screen tile at `spp` samples per pixel: 64
+/// pixels, halved until a tile holds at most [`DEFAULT_TILE_SAMPLES`]
+/// samples (each thread keeps a tile's per-sample arrays, about 64 bytes a
+/// sample). Tiles are the beams' starting beams: larger ones start fewer
+/// beams and cross empty space in fewer pieces (`docs/design/defaults.md`,
+/// "Screen tile").
+pub const fn default_tile(spp: u32) -> u32 {
+    let mut side = 64u32;
+    while side > 1 && side as u64 * side as u64 * spp as u64 > DEFAULT_TILE_SAMPLES {
+        side /= 2;
+    }
+    side
+}
+
 impl RenderSettings {
-    /// The scene's own resolution, one sample per pixel, depth 5.
+    /// The scene's own resolution, one sample per pixel, depth 5, tiles of
+    /// the default side.
     pub fn for_scene(scene: &Scene) -> RenderSettings {
         RenderSettings {
             width: scene.view.width,
@@ -65,7 +83,7 @@ impl RenderSettings {
             spp: 1,
             jitter_seed: None,
             max_depth: 5,
-            tile_pixels: 16,
+            tile_pixels: default_tile(1),
             show: None,
             time_phases: false,
             region: None,
@@ -507,4 +525,24 @@ fn box_filter(region: &Region, k: u32, tiles: Vec<(Tile, Vec<Vec3>)>) -> Image {
         }
     }
     image
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_tiles_hold_at_most_their_samples() {
+        assert_eq!(default_tile(1), 64);
+        assert_eq!(default_tile(16), 64);
+        assert_eq!(default_tile(25), 32);
+        assert_eq!(default_tile(256), 16);
+        assert_eq!(default_tile(limits::MAX_SPP), 1);
+        for spp in 1..=limits::MAX_SPP {
+            let side = default_tile(spp) as u64;
+            assert!(side * side * spp as u64 <= DEFAULT_TILE_SAMPLES.max(spp as u64));
+            assert!(side == 64 || 4 * side * side * spp as u64 > DEFAULT_TILE_SAMPLES);
+        }
+        const { assert!(DEFAULT_TILE_SAMPLES <= limits::MAX_TILE_SAMPLES) };
+    }
 }
