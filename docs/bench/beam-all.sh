@@ -9,12 +9,30 @@
 # ray-by-ray method (one run each). Writes docs/bench/beam-all/. Build with
 # the `embree` feature (Debian's libembree-dev). About six minutes on two
 # cores.
+#
+# BALLS6: an NFF file of SPD's balls at size 6 (597,871 spheres, 25 MB; not
+# shipped in scenes/, generate it with SPD's `balls -s 6 -r 1` as
+# scenes/README.md says), linked as scenes/balls-6.nff (ignored by git) and
+# run after the others when set (about five minutes more).
 set -euo pipefail
+caller=$PWD
+balls6=${BALLS6:-}
+if [ -n "$balls6" ]; then
+    case $balls6 in /*) ;; *) balls6=$caller/$balls6 ;; esac
+    if [ ! -f "$balls6" ]; then
+        echo "beam-all.sh: BALLS6=$balls6 is not a file" >&2
+        exit 2
+    fi
+fi
 cd "$(dirname "$0")/../.."
 cargo build --release --features embree
 out=docs/bench/beam-all
 scenes=balls-4,gears-4,lattice-12,mount-6,rings-7,teapot-6,tetra-6,tree-11
 scenes=$scenes,balls-5,teapot-12,teapot-24,paper-random,paper-cluster
+if [ -n "$balls6" ]; then
+    [ -e scenes/balls-6.nff ] || ln -s "$balls6" scenes/balls-6.nff
+    scenes=$scenes,balls-6
+fi
 ./target/release/octobeam bench --primary-only --scenes "$scenes" \
     --methods beam+bvh-wide,octree-links,bvh-sah,bvh-wide,embree-native \
     --resolutions 640x480,1280x1024 --spp 1 --threads 1 --repeats 3 --quiet \
