@@ -4,7 +4,8 @@
 //! reduced to rectangles and distances).
 //!
 //! - the *screen rectangle* of the object's (grown) box: a ray through a
-//!   screen point outside it cannot meet the box;
+//!   screen point outside it cannot meet the box (of a box reaching the
+//!   eye plane, the part of it that a ray through the screen can reach);
 //! - its *silhouette*, where the object's shape allows a cheap exact one: the
 //!   screen points whose rays pass within the (grown) radius of a sphere, or
 //!   those whose rays pass inside every plane through the eye and an edge of
