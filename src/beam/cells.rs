@@ -136,20 +136,48 @@ impl BeamCells {
 }
 
 /// Each object's place in the order of `key[object]` by [`f64::total_cmp`],
-/// ties by object. The keys are sorted with their objects as integer pairs
-/// (`total_cmp`'s own map of a float's bits to a signed integer), so that
-/// the sort compares in registers instead of looking keys up.
+/// ties by object. The keys, as unsigned integers in `total_cmp`'s order
+/// (its own map of a float's bits), are sorted with their objects by a
+/// least-significant-digit radix sort, a byte at a time: stable, so ties
+/// keep the objects' ascending order, and linear in the objects (a view of
+/// half a million objects sorts them per image).
 pub fn rank_by(key: &[f64]) -> Vec<u32> {
     let total_order = |x: f64| {
-        let bits = x.to_bits() as i64;
-        bits ^ (((bits >> 63) as u64) >> 1) as i64
+        let bits = x.to_bits();
+        if bits >> 63 == 1 {
+            !bits
+        } else {
+            bits | 1 << 63
+        }
     };
-    let mut order: Vec<(i64, u32)> = key
+    let mut order: Vec<(u64, u32)> = key
         .iter()
         .zip(0..)
         .map(|(&k, o)| (total_order(k), o))
         .collect();
-    order.sort_unstable();
+    // Every byte's histogram in one pass; a byte all keys share needs no pass.
+    let mut counts = vec![[0usize; 256]; 8];
+    for &(k, _) in &order {
+        for (byte, count) in counts.iter_mut().enumerate() {
+            count[(k >> (8 * byte)) as usize & 255] += 1;
+        }
+    }
+    let mut sorted = vec![(0, 0); order.len()];
+    for (byte, count) in counts.iter().enumerate() {
+        if count.contains(&order.len()) {
+            continue;
+        }
+        let mut next = [0usize; 256];
+        for digit in 1..256 {
+            next[digit] = next[digit - 1] + count[digit - 1];
+        }
+        for &item in &order {
+            let digit = (item.0 >> (8 * byte)) as usize & 255;
+            sorted[next[digit]] = item;
+            next[digit] += 1;
+        }
+        std::mem::swap(&mut order, &mut sorted);
+    }
     let mut rank = vec![0; key.len()];
     for (place, &(_, o)) in order.iter().enumerate() {
         rank[o as usize] = place as u32;
@@ -170,6 +198,9 @@ mod tests {
         let mut key: Vec<f64> = (0..500)
             .map(|_| (rng.range(-4.0, 4.0) * 4.0).round())
             .collect();
+        // Keys differing in every byte, some repeated.
+        key.extend((0..2000).map(|_| rng.range(-1.0, 1.0) * 10f64.powf(rng.range(-30.0, 30.0))));
+        key.extend_from_within(600..900);
         key.extend([
             0.0,
             -0.0,
