@@ -681,6 +681,15 @@ impl ScreenRectangle {
         max: (f64::INFINITY, f64::INFINITY),
     };
 
+    /// The rectangle from `min` to `max` grown by `grow` on every side.
+    #[inline]
+    fn around(min: Point, max: Point, grow: f64) -> ScreenRectangle {
+        ScreenRectangle {
+            min: (min.0 - grow, min.1 - grow),
+            max: (max.0 + grow, max.1 + grow),
+        }
+    }
+
     #[inline]
     pub fn contains(&self, p: Point) -> bool {
         self.min.0 <= p.0 && p.0 <= self.max.0 && self.min.1 <= p.1 && p.1 <= self.max.1
@@ -757,11 +766,7 @@ fn screen_rectangle(camera: &Camera, bounds: &Aabb, longest: f64) -> ScreenRecta
         min = (min.0.min(p.0), min.1.min(p.1));
         max = (max.0.max(p.0), max.1.max(p.1));
     }
-    let grow = slack(min, max);
-    ScreenRectangle {
-        min: (min.0 - grow, min.1 - grow),
-        max: (max.0 + grow, max.1 + grow),
-    }
+    ScreenRectangle::around(min, max, slack(min, max))
 }
 
 /// [`screen_rectangle`] of a box reaching the eye plane, from its corners'
@@ -804,11 +809,7 @@ fn cut_at_eye(
     // The crossings' rounding: a few units in the last place of the
     // corners' products, over `cut`.
     let magnitude = right.iter().chain(&up).fold(0.0f64, |m, v| m.max(v.abs()));
-    let grow = slack(min, max) + 1e-9 * magnitude / cut;
-    ScreenRectangle {
-        min: (min.0 - grow, min.1 - grow),
-        max: (max.0 + grow, max.1 + grow),
-    }
+    ScreenRectangle::around(min, max, slack(min, max) + 1e-9 * magnitude / cut)
 }
 
 #[cfg(test)]
@@ -923,11 +924,7 @@ mod tests {
                     }
                     Some(corners) => {
                         let (lo, hi) = bounding_box(corners.into_iter());
-                        let grow = slack(lo, hi);
-                        let expected = ScreenRectangle {
-                            min: (lo.0 - grow, lo.1 - grow),
-                            max: (hi.0 + grow, hi.1 + grow),
-                        };
+                        let expected = ScreenRectangle::around(lo, hi, slack(lo, hi));
                         assert_eq!(bits(got), bits(expected), "{bounds:?}");
                     }
                 }
