@@ -104,10 +104,12 @@ fn embree_native_agrees_with_brute_force_but_on_silhouettes() {
             let what = format!("{name}, packets of {}", packet.name());
             // One sample in 10,000 everywhere but on rings-7, whose
             // cylinders meet at joints seen edge-on: there Embree differs at
-            // 30 of 263,169 samples (1.1 in 10,000), each at a joint of two
-            // consecutive cylinders, where merely rounding the exact rays to
-            // f32 changes the first object at 218 samples.
-            let per_10000 = if name == "rings-7" { 2 } else { 1 };
+            // 30 (measured on a processor with AVX-512) to 63 (AVX2 only) of
+            // 263,169 samples, each at a joint of two consecutive
+            // cylinders, where merely rounding the exact rays to f32 changes
+            // the first object at 218 samples: the bound is those 218 (8.3
+            // in 10,000), whichever kernels Embree picks.
+            let per_10000 = if name == "rings-7" { 9 } else { 1 };
             let depth_tie = |i: usize, a: Option<u32>, b: Option<u32>| {
                 let ray = grid.ray((i % 513) as u32, (i / 513) as u32);
                 let t = |o: Option<u32>| o.and_then(|o| scene.objects[o as usize].intersect(&ray));
