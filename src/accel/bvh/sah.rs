@@ -130,10 +130,11 @@ impl<'s> SahBvh<'s> {
                 object: i as u32,
             })
             .collect();
-        let mut nodes = Vec::with_capacity(refs.len());
+        let mut nodes = Vec::with_capacity(most_nodes(refs.len()));
         if !refs.is_empty() {
             build(&mut refs, 0, 0, &settings, &mut nodes);
         }
+        nodes.shrink_to_fit();
         SahBvh {
             objects,
             depth: max_depth(&nodes),
@@ -195,6 +196,12 @@ struct Settings {
     depth_limit: usize,
 }
 
+/// The most nodes of a binary tree over `refs` references, each leaf
+/// holding at least one: room reserved so that a build never moves them.
+fn most_nodes(refs: usize) -> usize {
+    (2 * refs).saturating_sub(1)
+}
+
 /// Builds the subtree over `refs`, whose first element is `order[first]`,
 /// appending its nodes in preorder to `out`.
 fn build(
@@ -229,7 +236,7 @@ fn build(
         let ((), right_nodes) = rayon::join(
             || build(left, first, depth + 1, settings, out),
             || {
-                let mut nodes = Vec::with_capacity(right.len());
+                let mut nodes = Vec::with_capacity(most_nodes(right.len()));
                 build(right, right_first, depth + 1, settings, &mut nodes);
                 nodes
             },
@@ -323,47 +330,72 @@ struct Bin {
     count: usize,
 }
 
-/// Wald's binned sweep over the three axes. Kept out of line so that the
-/// bins do not sit in every frame of the recursive build.
+/// Wald's binned sweep over the three axes, the references binned on all
+/// three in one pass over them. Only boundaries just above an occupied bin
+/// are weighed: every boundary up to the next occupied bin splits the same
+/// way at the same cost (a union with an empty bin changes no bit), and the
+/// first of equal costs is the one kept. Kept out of line so that the bins
+/// do not sit in every frame of the recursive build.
 #[inline(never)]
 fn best_split(refs: &[Reference], centres: &Aabb, bins: usize) -> Option<Split> {
+    let binnings: [Option<Binning>; 3] =
+        std::array::from_fn(|axis| Binning::new(centres, axis, bins));
+    let empty = Bin {
+        bounds: Aabb::EMPTY,
+        count: 0,
+    };
+    let mut all_counts = [[empty; MAX_BINS as usize]; 3];
+    // Bit `k`: bin `k` holds a reference.
+    let mut all_occupied = [0u32; 3];
+    for r in refs {
+        for ((binning, counts), occupied) in
+            binnings.iter().zip(&mut all_counts).zip(&mut all_occupied)
+        {
+            if let Some(binning) = binning {
+                let k = binning.bin(r);
+                let bin = &mut counts[k];
+                bin.bounds = bin.bounds.union(&r.bounds);
+                bin.count += 1;
+                *occupied |= 1 << k;
+            }
+        }
+    }
     let mut best: Option<Split> = None;
-    for axis in 0..3 {
-        let Some(binning) = Binning::new(centres, axis, bins) else {
+    for ((binning, counts), occupied) in binnings.into_iter().zip(&all_counts).zip(all_occupied) {
+        let Some(binning) = binning else {
             continue;
         };
-        let mut counts = [Bin {
-            bounds: Aabb::EMPTY,
-            count: 0,
-        }; MAX_BINS as usize];
-        for r in refs {
-            let bin = &mut counts[binning.bin(r)];
-            bin.bounds = bin.bounds.union(&r.bounds);
-            bin.count += 1;
-        }
-        // right[k]: area times count of bins k.. together.
+        // right[k], for an occupied bin k: area times count of bins k.. together.
         let mut right = [0.0; MAX_BINS as usize];
         let (mut union, mut count) = (Aabb::EMPTY, 0);
-        for k in (1..bins).rev() {
+        let mut rest = occupied;
+        while rest != 0 {
+            let k = (u32::BITS - 1 - rest.leading_zeros()) as usize;
+            rest &= !(1 << k);
             union = union.union(&counts[k].bounds);
             count += counts[k].count;
             right[k] = union.area() * count as f64;
         }
+        // The boundary above occupied bin k, with the next occupied bin
+        // the first on its right.
         let (mut union, mut count) = (Aabb::EMPTY, 0);
-        for boundary in 1..bins {
-            union = union.union(&counts[boundary - 1].bounds);
-            count += counts[boundary - 1].count;
-            if count == 0 || count == refs.len() {
-                continue;
+        let mut rest = occupied;
+        while rest != 0 {
+            let k = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            union = union.union(&counts[k].bounds);
+            count += counts[k].count;
+            if rest == 0 {
+                break;
             }
-            let weighted_area = union.area() * count as f64 + right[boundary];
+            let weighted_area = union.area() * count as f64 + right[rest.trailing_zeros() as usize];
             if best
                 .as_ref()
                 .is_none_or(|b| weighted_area < b.weighted_area)
             {
                 best = Some(Split {
                     binning,
-                    boundary,
+                    boundary: k + 1,
                     weighted_area,
                 });
             }
@@ -545,6 +577,81 @@ mod tests {
                 report.max_depth <= limit + 9,
                 "depth limit {limit}: {report}"
             );
+        }
+    }
+
+    /// Every boundary of every axis weighed, empty bins included: the sweep
+    /// `best_split` shortens.
+    fn best_split_weighing_every_boundary(
+        refs: &[Reference],
+        centres: &Aabb,
+        bins: usize,
+    ) -> Option<(usize, usize, f64)> {
+        let mut best: Option<(usize, usize, f64)> = None;
+        for axis in 0..3 {
+            let Some(binning) = Binning::new(centres, axis, bins) else {
+                continue;
+            };
+            let mut counts = vec![(Aabb::EMPTY, 0); bins];
+            for r in refs {
+                let bin = &mut counts[binning.bin(r)];
+                *bin = (bin.0.union(&r.bounds), bin.1 + 1);
+            }
+            for boundary in 1..bins {
+                let side = |range: std::ops::Range<usize>| {
+                    counts[range]
+                        .iter()
+                        .fold((Aabb::EMPTY, 0), |(u, n), (b, c)| (u.union(b), n + c))
+                };
+                let (left, right) = (side(0..boundary), side(boundary..bins));
+                if left.1 == 0 || right.1 == 0 {
+                    continue;
+                }
+                let cost = left.0.area() * left.1 as f64 + right.0.area() * right.1 as f64;
+                if best.is_none_or(|b| cost < b.2) {
+                    best = Some((axis, boundary, cost));
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_sweep_over_occupied_bins_finds_the_full_sweeps_split() {
+        let mut rng = crate::random::SplitMix64(11);
+        for n in [2, 3, 5, 9, 40, 400] {
+            for round in 0..50 {
+                // Clustered centres leave most bins empty; some repeat.
+                let refs: Vec<Reference> = (0..n)
+                    .map(|i| {
+                        let cluster = (i % 3) as f64 * if round % 2 == 0 { 1.0 } else { 100.0 };
+                        let centre = Vec3::new(
+                            cluster + rng.unit(),
+                            (rng.unit() * 4.0).floor(),
+                            rng.unit() * rng.unit(),
+                        );
+                        let half = Vec3::new(rng.unit(), 0.5, rng.unit() * 3.0);
+                        Reference {
+                            bounds: Aabb::new(centre - half, centre + half),
+                            centre,
+                            object: i as u32,
+                        }
+                    })
+                    .collect();
+                let centres = refs
+                    .iter()
+                    .fold(Aabb::EMPTY, |c, r| c.union(&Aabb::new(r.centre, r.centre)));
+                for bins in [2, 5, 16, 32] {
+                    let got = best_split(&refs, &centres, bins)
+                        .map(|s| (s.binning.axis, s.boundary, s.weighted_area));
+                    let expected = best_split_weighing_every_boundary(&refs, &centres, bins);
+                    assert_eq!(
+                        got.map(|g| (g.0, g.1, g.2.to_bits())),
+                        expected.map(|e| (e.0, e.1, e.2.to_bits())),
+                        "{n} references, {bins} bins, round {round}"
+                    );
+                }
+            }
         }
     }
 

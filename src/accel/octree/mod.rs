@@ -285,6 +285,45 @@ impl Octree {
                 || overlap::surface_meets_box(primitive, &bounds.expanded(2.0 * self.margin)))
     }
 
+    /// The objects of `node` that belong in each of its octants by the build
+    /// rule, ascending: each object's box compared once with the node's
+    /// centre and sides, the same comparisons as [`Aabb::overlaps`] against
+    /// each [`Octree::octant_box`], so the same answer as [`Octree::belongs`]
+    /// per octant.
+    fn split_by_octant(
+        &self,
+        primitives: &[Primitive],
+        node: &Node,
+        objects: &[u32],
+    ) -> Vec<Vec<u32>> {
+        // The octants on the low and on the high side of each axis (octant
+        // bit `axis` clear or set).
+        const LOW: [u8; 3] = [0x55, 0x33, 0x0f];
+        let (min, centre, max) = (node.bounds.min, node.centre, node.bounds.max);
+        let mut children = vec![Vec::new(); 8];
+        for &o in objects {
+            let b = &self.object_bounds[o as usize];
+            let mut octants = 0xffu8;
+            for axis in 0..3 {
+                let low = b.min[axis] <= centre[axis] && min[axis] <= b.max[axis];
+                let high = b.min[axis] <= max[axis] && centre[axis] <= b.max[axis];
+                octants &= if low { LOW[axis] } else { 0 } | if high { !LOW[axis] } else { 0 };
+            }
+            while octants != 0 {
+                let octant = octants.trailing_zeros() as usize;
+                octants &= octants - 1;
+                if self.options.exact_overlap {
+                    let bounds = Octree::octant_box(&node.bounds, centre, octant);
+                    if !self.belongs(&primitives[o as usize], o, &bounds) {
+                        continue;
+                    }
+                }
+                children[octant].push(o);
+            }
+        }
+        children
+    }
+
     /// Makes node `id`, holding `objects`, a leaf or splits it, by the build
     /// rule and within `budget`.
     fn subdivide(
@@ -298,16 +337,7 @@ impl Octree {
         let by_rule = objects.len() <= self.options.max_objects
             || node.depth as u32 >= self.options.max_depth;
         if !by_rule {
-            let children: Vec<Vec<u32>> = (0..8)
-                .map(|octant| {
-                    let bounds = Octree::octant_box(&node.bounds, node.centre, octant);
-                    objects
-                        .iter()
-                        .copied()
-                        .filter(|&o| self.belongs(&primitives[o as usize], o, &bounds))
-                        .collect()
-                })
-                .collect();
+            let children = self.split_by_octant(primitives, &node, &objects);
             // The references after the split (`budget.refs` holds this node's).
             let after = budget.refs - objects.len() as u64
                 + children.iter().map(|c| c.len() as u64).sum::<u64>();
@@ -569,6 +599,65 @@ mod tests {
                 ))
             })
             .collect()
+    }
+
+    #[test]
+    fn one_pass_split_matches_the_rule_per_octant() {
+        // Boxes whose sides lie on the node's sides, on its centre, just
+        // either side of it, or outside: every case of the comparisons.
+        let objects = spheres(8);
+        for exact_overlap in [false, true] {
+            let mut tree = Octree::build(
+                &objects,
+                OctreeOptions {
+                    exact_overlap,
+                    ..OctreeOptions::default()
+                },
+            );
+            let node = tree.nodes[0];
+            let coordinate = |axis: usize, k: usize| {
+                let (lo, c, hi) = (
+                    node.bounds.min[axis],
+                    node.centre[axis],
+                    node.bounds.max[axis],
+                );
+                [lo - 1.0, lo, c.next_down(), c, c.next_up(), hi, hi + 1.0][k]
+            };
+            let mut boxes = Vec::new();
+            for k in 0..7usize.pow(6) {
+                let digit = |i: u32| k / 7usize.pow(i) % 7;
+                let min = Vec3::new(
+                    coordinate(0, digit(0)),
+                    coordinate(1, digit(1)),
+                    coordinate(2, digit(2)),
+                );
+                let max = Vec3::new(
+                    coordinate(0, digit(3)),
+                    coordinate(1, digit(4)),
+                    coordinate(2, digit(5)),
+                );
+                if min.x <= max.x && min.y <= max.y && min.z <= max.z {
+                    boxes.push(Aabb::new(min, max));
+                }
+            }
+            let primitives: Vec<Primitive> =
+                (0..boxes.len()).map(|i| objects[i % 8].clone()).collect();
+            tree.object_bounds = boxes;
+            let all: Vec<u32> = (0..primitives.len() as u32).collect();
+            let split = tree.split_by_octant(&primitives, &node, &all);
+            for (octant, inside) in split.iter().enumerate() {
+                let bounds = Octree::octant_box(&node.bounds, node.centre, octant);
+                let expected: Vec<u32> = all
+                    .iter()
+                    .copied()
+                    .filter(|&o| tree.belongs(&primitives[o as usize], o, &bounds))
+                    .collect();
+                assert_eq!(
+                    inside, &expected,
+                    "octant {octant}, exact overlap {exact_overlap}"
+                );
+            }
+        }
     }
 
     #[test]
