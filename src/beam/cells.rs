@@ -41,43 +41,51 @@ impl BeamCells {
             .count()
     }
 
+    /// The cut, top down: a node not inside a cell becomes one when it is
+    /// a leaf or when at most `max_objects` distinct objects lie in the
+    /// leaves below it (then each of its children could be one too, so the
+    /// cell is the largest such node). Distinct objects are gathered by
+    /// stamping each with the node, a walk stopped once too many are found,
+    /// so a node costs at most the references below it.
     pub fn new(tree: &Octree, max_objects: usize) -> BeamCells {
         let n = tree.nodes.len();
-        // Bottom up (children come after their parent): the distinct objects
-        // of every node that can be a cell, `None` for the others.
-        let mut below: Vec<Option<Vec<u32>>> = vec![None; n];
-        for id in (0..n).rev() {
-            let node = &tree.nodes[id];
-            below[id] = if node.is_leaf() {
-                Some(tree.objects(id as NodeId).to_vec())
-            } else {
-                let mut union = Vec::new();
-                let mut fits = true;
-                for octant in 0..8 {
-                    match &below[node.child(octant) as usize] {
-                        Some(objects) if union.len() <= max_objects => {
-                            union.extend_from_slice(objects)
-                        }
-                        _ => fits = false,
-                    }
-                }
-                union.sort_unstable();
-                union.dedup();
-                (fits && union.len() <= max_objects).then_some(union)
-            };
-        }
         let mut cell_of = vec![NO_NODE; n];
         let mut ranges = vec![(0, 0); n];
         let mut objects = Vec::new();
-        // Top down: a node is a cell when it can be one and its parent is not.
+        // stamp[o]: the last node whose objects listed o.
+        let mut stamp = vec![NO_NODE; tree.object_bounds.len()];
+        let (mut list, mut stack) = (Vec::new(), Vec::new());
         for id in 0..n {
             let parent = tree.nodes[id].parent;
             if parent != NO_NODE && cell_of[parent as usize] != NO_NODE {
                 cell_of[id] = cell_of[parent as usize];
-            } else if let Some(list) = below[id].take() {
+                continue;
+            }
+            list.clear();
+            stack.clear();
+            stack.push(id as NodeId);
+            let mut fits = true;
+            while let Some(node) = stack.pop() {
+                if tree.node(node).is_leaf() {
+                    for &o in tree.objects(node) {
+                        if stamp[o as usize] != id as NodeId {
+                            stamp[o as usize] = id as NodeId;
+                            list.push(o);
+                        }
+                    }
+                    if list.len() > max_objects && node != id as NodeId {
+                        fits = false;
+                        break;
+                    }
+                } else {
+                    stack.extend((0..8).map(|octant| tree.node(node).child(octant)));
+                }
+            }
+            if fits {
+                list.sort_unstable();
                 cell_of[id] = id as NodeId;
                 ranges[id] = (objects.len() as u32, (objects.len() + list.len()) as u32);
-                objects.extend(list);
+                objects.extend_from_slice(&list);
             }
         }
         BeamCells {
@@ -234,7 +242,24 @@ mod tests {
         )
     }
 
-    /// Every leaf in one cell, nothing above the cut, and each cell's
+    /// The distinct objects of the leaves below `id`, ascending.
+    fn objects_below(tree: &Octree, id: NodeId) -> Vec<u32> {
+        let mut union = Vec::new();
+        let mut stack = vec![id];
+        while let Some(n) = stack.pop() {
+            if tree.node(n).is_leaf() {
+                union.extend_from_slice(tree.objects(n));
+            } else {
+                stack.extend((0..8).map(|o| tree.node(n).child(o)));
+            }
+        }
+        union.sort_unstable();
+        union.dedup();
+        union
+    }
+
+    /// Every leaf in one cell, nothing above the cut, each cell the largest
+    /// node of at most `max_objects` objects (or a leaf), and each cell's
     /// objects the ascending union of its leaves'.
     fn check(tree: &Octree, cells: &BeamCells, max_objects: usize) {
         for (id, node) in tree.nodes.iter().enumerate() {
@@ -250,21 +275,13 @@ mod tests {
                     up = tree.node(up).parent;
                     assert_ne!(up, NO_NODE);
                 }
+                // The largest such node: its parent holds too many objects.
                 let parent = tree.node(cell).parent;
                 assert!(parent == NO_NODE || cells.cell_of(parent).is_none());
+                assert!(parent == NO_NODE || objects_below(tree, parent).len() > max_objects);
             }
             if cells.is_cell(id) {
-                let mut union = Vec::new();
-                let mut stack = vec![id];
-                while let Some(n) = stack.pop() {
-                    if tree.node(n).is_leaf() {
-                        union.extend_from_slice(tree.objects(n));
-                    } else {
-                        stack.extend((0..8).map(|o| tree.node(n).child(o)));
-                    }
-                }
-                union.sort_unstable();
-                union.dedup();
+                let union = objects_below(tree, id);
                 assert_eq!(cells.objects(id), union.as_slice());
                 assert!(node.is_leaf() || union.len() <= max_objects);
             }

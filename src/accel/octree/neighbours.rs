@@ -130,17 +130,33 @@ pub struct NeighbourLinks {
 }
 
 impl NeighbourLinks {
+    /// Samet's answers for every node, top down: a node's neighbour across a
+    /// face is its sibling, or else its parent's neighbour across that face
+    /// (already linked: parents come before their children) if that is a
+    /// leaf or none, or else that neighbour's child mirrored across the
+    /// face; the recursion of [`Octree::neighbour_samet`] with its climb
+    /// looked up, so one step per node and face.
     pub fn build(tree: &Octree) -> NeighbourLinks {
         let start = std::time::Instant::now();
-        let mut levels = 0;
-        let links = (0..tree.nodes.len() as NodeId)
-            .map(|id| {
-                Face::ALL.map(|face| {
-                    tree.neighbour_samet(id, face, &mut levels)
-                        .unwrap_or(NO_NODE)
-                })
-            })
-            .collect();
+        let mut links = vec![[NO_NODE; 6]; tree.nodes.len()];
+        for id in 1..tree.nodes.len() {
+            let node = &tree.nodes[id];
+            let parent = node.parent as usize;
+            for face in Face::ALL {
+                let axis_bit = 1u8 << face.axis();
+                let mirrored = (node.octant ^ axis_bit) as usize;
+                let on_face_side = (node.octant & axis_bit != 0) == face.positive();
+                links[id][face.index()] = if !on_face_side {
+                    tree.nodes[parent].child(mirrored)
+                } else {
+                    match links[parent][face.index()] {
+                        NO_NODE => NO_NODE,
+                        across if tree.node(across).is_leaf() => across,
+                        across => tree.node(across).child(mirrored),
+                    }
+                };
+            }
+        }
         NeighbourLinks {
             links,
             build_seconds: start.elapsed().as_secs_f64(),
