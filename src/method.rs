@@ -270,7 +270,9 @@ impl PrimaryVisibility for Composed<'_> {
         traces: Option<&mut [SampleTrace]>,
     ) {
         match &self.parts {
-            Parts::Beam { tracer, .. } => tracer.first_hits(grid, tile, hits, stats, traces),
+            Parts::Beam { tracer, accel } => {
+                tracer.first_hits_handing_to(accel.as_deref(), grid, tile, hits, stats, traces)
+            }
             Parts::Rays(accel) => {
                 RayByRay { accel: &**accel }.first_hits(grid, tile, hits, stats, traces)
             }

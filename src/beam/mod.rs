@@ -20,8 +20,8 @@
 //!   whose best hit is not already nearer than its box nor on that object
 //!   ([`culling`], [`visit`]); a sample is finished once its best hit lies
 //!   in the cell; if fewer than `threshold` samples remain they are traced
-//!   one by one through the octree's walk from that cell, otherwise the
-//!   beam goes on carrying just them;
+//!   one by one, through the method's accelerator or the octree's walk
+//!   from that cell, otherwise the beam goes on carrying just them;
 //! - *then, or if empty*: the beam is clipped by the footprint of every face
 //!   it can leave through ([`footprint`]); each piece goes to the
 //!   equal-or-larger neighbour across that face (links, Samet's method or a

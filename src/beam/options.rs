@@ -35,7 +35,8 @@ impl BeamNeighbours {
 /// Beam tracer options.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamOptions {
-    /// The octree the beams cross and the handed-over rays walk.
+    /// The octree the beams cross (and the handed-over rays walk, when the
+    /// method's accelerator is this walk).
     pub octree: OctreeOptions,
     /// How beams and handed-over rays find neighbours.
     pub neighbours: BeamNeighbours,

@@ -14,7 +14,7 @@ use super::mask::SampleMask;
 use super::scan::{samples_inside, TileLattice};
 use super::BeamTracer;
 use crate::accel::octree::{NodeId, NO_NODE};
-use crate::accel::Hit;
+use crate::accel::{Accelerator, Hit};
 use crate::math::{Ray, Vec3};
 use crate::sampling::{SampleGrid, Tile};
 use crate::stats::TraceStats;
@@ -111,6 +111,9 @@ impl TileState {
 /// One tile's traversal.
 pub(super) struct TileTrace<'g> {
     pub tracer: &'g BeamTracer<'g>,
+    /// The accelerator the samples handed over go through, or `None` for
+    /// the octree's walk from their cell.
+    pub handoff: Option<&'g dyn Accelerator>,
     pub grid: &'g SampleGrid,
     /// The objects seen from the grid's camera.
     pub view: &'g CameraView,

@@ -1,7 +1,8 @@
 //! The beam tracer itself: each tile's beams from the eye's cell (or the
 //! root's front faces), cell to cell through face footprints and neighbour
 //! finding, occupied cells visited ([`super::visit`]), the last few samples
-//! handed over to the octree walk from the cell where the beam left them.
+//! handed over to the method's accelerator, or to the octree walk from the
+//! cell where the beam left them.
 //!
 //! Invariant: the primary-visibility invariant of [`crate::visibility`], for
 //! every sample the first hit of brute force (see the module documentation
@@ -18,7 +19,7 @@ use super::tile::{stop_timer, Samples, TileState, TileTrace};
 use crate::accel::octree::{
     Face, LeafToLeaf, NeighbourLinks, NodeId, Octree, OctreeWalk, RootDescent, SametParent,
 };
-use crate::accel::Hit;
+use crate::accel::{Accelerator, Hit};
 use crate::geometry::Primitive;
 use crate::sampling::{SampleGrid, Tile};
 use crate::scene::Camera;
@@ -29,7 +30,9 @@ use std::rc::Rc;
 use std::sync::OnceLock;
 
 /// Primary visibility by beams through an octree; the primary rays handed
-/// over go ray by ray through `walk`, on the same octree.
+/// over go ray by ray through the accelerator they are handed to
+/// ([`BeamTracer::first_hits_handing_to`]), or else through `walk`, on the
+/// same octree.
 pub struct BeamTracer<'a> {
     pub(super) objects: &'a [Primitive],
     walk: Box<dyn OctreeWalk + 'a>,
@@ -115,6 +118,24 @@ impl PrimaryVisibility for BeamTracer<'_> {
         stats: &mut TraceStats,
         traces: Option<&mut [SampleTrace]>,
     ) {
+        self.first_hits_handing_to(None, grid, tile, hits, stats, traces);
+    }
+}
+
+impl BeamTracer<'_> {
+    /// [`PrimaryVisibility::first_hits`], the samples the beams hand over
+    /// traced from the eye through `handoff` when given, instead of by the
+    /// octree's walk from their cell (the same hits: `handoff` is exact,
+    /// and the earliest of its hit and the beams' is kept).
+    pub fn first_hits_handing_to(
+        &self,
+        handoff: Option<&dyn Accelerator>,
+        grid: &SampleGrid,
+        tile: &Tile,
+        hits: &mut [Option<Hit>],
+        stats: &mut TraceStats,
+        traces: Option<&mut [SampleTrace]>,
+    ) {
         let timer = stats.time_phases.then(std::time::Instant::now);
         let (x0, y0) = grid
             .camera
@@ -132,6 +153,7 @@ impl PrimaryVisibility for BeamTracer<'_> {
         TileState::with_reset(grid, tile, |state| {
             TileTrace {
                 tracer: self,
+                handoff,
                 grid,
                 view,
                 lattice: TileLattice::new(grid, tile),
@@ -307,20 +329,22 @@ impl TileTrace<'_> {
             .for_each(|s| self.charge(s, 0, id));
     }
 
-    /// Finishes these samples one by one, from `cell` (or from the leaf
-    /// after it, when the samples were already tested against it).
+    /// Finishes these samples one by one: through the accelerator handed
+    /// to, or else by the walk from `cell` (or from the leaf after it, when
+    /// the samples were already tested against it).
     fn hand_off(&mut self, samples: &SampleMask, cell: NodeId, tested: bool, id: u32) {
         let timer = self.timer();
         let walk = &*self.tracer.walk;
+        let handoff = self.handoff;
         samples.for_each(|s| {
             self.stats.beam.rays_handed_off += 1;
             let ray = self.ray(s);
             let counters = &mut self.stats.primary;
             let before = counters.work();
-            self.best[s] = if tested {
-                walk.trace_after(cell, &ray, self.best[s], counters)
-            } else {
-                walk.trace_from(cell, &ray, self.best[s], counters)
+            self.best[s] = match handoff {
+                Some(accel) => Hit::earliest(self.best[s], accel.intersect(&ray, counters)),
+                None if tested => walk.trace_after(cell, &ray, self.best[s], counters),
+                None => walk.trace_from(cell, &ray, self.best[s], counters),
             };
             let cost = counters.work() - before;
             self.charge(s, cost, id);
