@@ -211,8 +211,14 @@ fn build(
     settings: &Settings,
     out: &mut Vec<SahNode>,
 ) {
+    // The centres' box only places the bins, so the sign of a zero in it
+    // changes nothing; the node's box is kept exactly.
     let (bounds, centres) = refs.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), r| {
-        (b.union(&r.bounds), c.union(&Aabb::new(r.centre, r.centre)))
+        let centre = Aabb {
+            min: r.centre,
+            max: r.centre,
+        };
+        (b.union(&r.bounds), finite_union(&c, &centre))
     });
     let index = out.len();
     let leaf = SahNode {
@@ -311,8 +317,33 @@ impl Binning {
 
     #[inline]
     fn bin(&self, r: &Reference) -> usize {
-        // `as` saturates, so rounding below the minimum lands in bin 0.
-        (((r.centre[self.axis] - self.min) * self.scale) as usize).min(self.bins - 1)
+        // `as` saturates and truncates towards zero, so rounding below the
+        // minimum lands in bin 0 (through `i64`, whose conversion is
+        // cheaper than `usize`'s).
+        let bin = ((r.centre[self.axis] - self.min) * self.scale) as i64;
+        bin.clamp(0, self.bins as i64 - 1) as usize
+    }
+}
+
+/// [`Aabb::union`] of boxes without NaN by plain comparisons (one
+/// instruction each, where `f64::min` also handles NaN): the same box but
+/// perhaps for the sign of a zero, which no area or comparison of the
+/// sweep tells apart.
+#[inline]
+fn finite_union(a: &Aabb, b: &Aabb) -> Aabb {
+    let lower = |x: f64, y: f64| if y < x { y } else { x };
+    let upper = |x: f64, y: f64| if y > x { y } else { x };
+    Aabb {
+        min: Vec3::new(
+            lower(a.min.x, b.min.x),
+            lower(a.min.y, b.min.y),
+            lower(a.min.z, b.min.z),
+        ),
+        max: Vec3::new(
+            upper(a.max.x, b.max.x),
+            upper(a.max.y, b.max.y),
+            upper(a.max.z, b.max.z),
+        ),
     }
 }
 
@@ -354,7 +385,7 @@ fn best_split(refs: &[Reference], centres: &Aabb, bins: usize) -> Option<Split> 
             if let Some(binning) = binning {
                 let k = binning.bin(r);
                 let bin = &mut counts[k];
-                bin.bounds = bin.bounds.union(&r.bounds);
+                bin.bounds = finite_union(&bin.bounds, &r.bounds);
                 bin.count += 1;
                 *occupied |= 1 << k;
             }
