@@ -312,6 +312,12 @@ fn binary_garbage() {
     // UTF-8 inside a comment is fine; outside it is not text NFF knows.
     let text = format!("# caf\u{e9} \u{2603}\n{CAMERA}s 0 0 0 1\n");
     assert!(parse_with(text.as_bytes(), false).is_ok());
+    // So are bytes that are not UTF-8 at all (the tokens then are checked
+    // one by one, not sliced from the whole input as text).
+    let mut bytes = b"# latin-1 caf\xe9 \xff\n".to_vec();
+    bytes.extend_from_slice(format!("{CAMERA}s 0 0 0 1\n").as_bytes());
+    let scene = parse_with(&bytes, false).unwrap();
+    assert_eq!(scene.objects.len(), 1);
     let e = parse_with(format!("{CAMERA}s 0 0 0 1\u{e9}\n").as_bytes(), false).unwrap_err();
     assert_eq!(e.kind, ParseErrorKind::Binary(0xc3));
     assert_eq!((e.line, e.column), (2, 10));

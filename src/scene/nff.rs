@@ -159,6 +159,10 @@ struct Token<'a> {
 /// of its line). Non-text bytes outside comments are an error.
 struct Tokenizer<'a> {
     bytes: &'a [u8],
+    /// The same input as text, when all of it is UTF-8 (it may not be
+    /// inside comments): tokens are then sliced from it, not checked one by
+    /// one.
+    text: Option<&'a str>,
     pos: usize,
     line: usize,
     line_start: usize,
@@ -168,6 +172,7 @@ impl<'a> Tokenizer<'a> {
     fn new(bytes: &'a [u8]) -> Tokenizer<'a> {
         Tokenizer {
             bytes,
+            text: std::str::from_utf8(bytes).ok(),
             pos: 0,
             line: 1,
             line_start: 0,
@@ -205,8 +210,12 @@ impl<'a> Tokenizer<'a> {
                     {
                         self.pos += 1;
                     }
-                    // Only printable ASCII reached here, so this is valid UTF-8.
-                    let text = std::str::from_utf8(&self.bytes[start..self.pos]).unwrap_or("");
+                    // Only printable ASCII reached here, so this is valid
+                    // UTF-8, and both ends are character boundaries.
+                    let text = match self.text {
+                        Some(all) => &all[start..self.pos],
+                        None => std::str::from_utf8(&self.bytes[start..self.pos]).unwrap_or(""),
+                    };
                     return Ok(Some(Token { text, line, column }));
                 }
                 other => return Err((self.line, self.column(), other)),
