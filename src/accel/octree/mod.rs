@@ -72,6 +72,7 @@ pub use walk::OctreeWalk;
 
 use crate::geometry::Primitive;
 use crate::math::{Aabb, Ray, Vec3};
+use std::ops::Range;
 
 /// Index of a node in [`Octree::nodes`].
 pub type NodeId = u32;
@@ -259,9 +260,9 @@ impl Octree {
             object_bounds,
             stops: BuildStops::default(),
         };
-        let all: Vec<u32> = (0..objects.len() as u32).collect();
+        let mut lists: Vec<u32> = (0..objects.len() as u32).collect();
         let mut budget = Budget::for_objects(objects.len());
-        tree.subdivide(objects, 0, all, &mut budget);
+        tree.subdivide(objects, 0, 0..lists.len(), &mut lists, &mut budget);
         tree
     }
 
@@ -285,23 +286,24 @@ impl Octree {
                 || overlap::surface_meets_box(primitive, &bounds.expanded(2.0 * self.margin)))
     }
 
-    /// The objects of `node` that belong in each of its octants by the build
-    /// rule, ascending: each object's box compared once with the node's
+    /// The objects of `node`, `lists[objects]`, that belong in each of its
+    /// octants by the build rule, ascending, appended to `lists`: the
+    /// octants' ranges. Each object's box is compared once with the node's
     /// centre and sides, the same comparisons as [`Aabb::overlaps`] against
-    /// each [`Octree::octant_box`], so the same answer as [`Octree::belongs`]
-    /// per octant.
+    /// each [`Octree::octant_box`], so the same answer as
+    /// [`Octree::belongs`] per octant.
     fn split_by_octant(
         &self,
         primitives: &[Primitive],
         node: &Node,
-        objects: &[u32],
-    ) -> Vec<Vec<u32>> {
+        objects: Range<usize>,
+        lists: &mut Vec<u32>,
+    ) -> [Range<usize>; 8] {
         // The octants on the low and on the high side of each axis (octant
         // bit `axis` clear or set).
         const LOW: [u8; 3] = [0x55, 0x33, 0x0f];
         let (min, centre, max) = (node.bounds.min, node.centre, node.bounds.max);
-        let mut children = vec![Vec::new(); 8];
-        for &o in objects {
+        let octants_of = |o: u32| {
             let b = &self.object_bounds[o as usize];
             let mut octants = 0xffu8;
             for axis in 0..3 {
@@ -309,39 +311,72 @@ impl Octree {
                 let high = b.min[axis] <= max[axis] && centre[axis] <= b.max[axis];
                 octants &= if low { LOW[axis] } else { 0 } | if high { !LOW[axis] } else { 0 };
             }
-            while octants != 0 {
-                let octant = octants.trailing_zeros() as usize;
-                octants &= octants - 1;
-                if self.options.exact_overlap {
+            if self.options.exact_overlap {
+                for octant in 0..8 {
                     let bounds = Octree::octant_box(&node.bounds, centre, octant);
-                    if !self.belongs(&primitives[o as usize], o, &bounds) {
-                        continue;
+                    if octants >> octant & 1 == 1
+                        && !self.belongs(&primitives[o as usize], o, &bounds)
+                    {
+                        octants &= !(1 << octant);
                     }
                 }
-                children[octant].push(o);
+            }
+            octants
+        };
+        // Each object's octants once, then counted and placed: each octant's
+        // list in one run after the others.
+        let masks: Vec<u8> = lists[objects.clone()]
+            .iter()
+            .map(|&o| octants_of(o))
+            .collect();
+        let mut counts = [0usize; 8];
+        for &mask in &masks {
+            for (octant, count) in counts.iter_mut().enumerate() {
+                *count += (mask >> octant & 1) as usize;
             }
         }
-        children
+        let mut next = [0usize; 8];
+        let mut end = lists.len();
+        let ranges: [Range<usize>; 8] = std::array::from_fn(|octant| {
+            next[octant] = end;
+            end += counts[octant];
+            next[octant]..end
+        });
+        lists.resize(end, 0);
+        for (i, mut mask) in objects.zip(masks) {
+            let o = lists[i];
+            while mask != 0 {
+                let octant = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                lists[next[octant]] = o;
+                next[octant] += 1;
+            }
+        }
+        ranges
     }
 
-    /// Makes node `id`, holding `objects`, a leaf or splits it, by the build
-    /// rule and within `budget`.
+    /// Makes node `id`, holding the objects `lists[objects]`, a leaf or
+    /// splits it, by the build rule and within `budget`. `lists` is the
+    /// stack of the object lists of the nodes being built: the children's
+    /// pushed after their parent's, dropped once their subtrees are built.
     fn subdivide(
         &mut self,
         primitives: &[Primitive],
         id: NodeId,
-        objects: Vec<u32>,
+        objects: Range<usize>,
+        lists: &mut Vec<u32>,
         budget: &mut Budget,
     ) {
         let node = self.nodes[id as usize];
-        let by_rule = objects.len() <= self.options.max_objects
-            || node.depth as u32 >= self.options.max_depth;
+        let count = objects.len();
+        let by_rule =
+            count <= self.options.max_objects || node.depth as u32 >= self.options.max_depth;
         if !by_rule {
-            let children = self.split_by_octant(primitives, &node, &objects);
+            let base = lists.len();
+            let children = self.split_by_octant(primitives, &node, objects.clone(), lists);
             // The references after the split (`budget.refs` holds this node's).
-            let after = budget.refs - objects.len() as u64
-                + children.iter().map(|c| c.len() as u64).sum::<u64>();
-            if children.iter().all(|c| c.len() == objects.len()) {
+            let after = budget.refs - count as u64 + (lists.len() - base) as u64;
+            if children.iter().all(|c| c.len() == count) {
                 // Every child would hold every object: no split separates them.
                 self.stops.unseparated += 1;
             } else if self.nodes.len() + 8 > budget.nodes || after > budget.max_refs {
@@ -364,15 +399,18 @@ impl Octree {
                     });
                 }
                 for (octant, inside) in children.into_iter().enumerate() {
-                    self.subdivide(primitives, first_child + octant as NodeId, inside, budget);
+                    let child = first_child + octant as NodeId;
+                    self.subdivide(primitives, child, inside, lists, budget);
                 }
+                lists.truncate(base);
                 return;
             }
+            lists.truncate(base);
         }
         let n = &mut self.nodes[id as usize];
         n.first_object = self.object_refs.len() as u32;
-        n.object_count = objects.len() as u32;
-        self.object_refs.extend_from_slice(&objects);
+        n.object_count = count as u32;
+        self.object_refs.extend_from_slice(&lists[objects]);
     }
 
     pub fn root(&self) -> &Node {
@@ -644,8 +682,10 @@ mod tests {
                 (0..boxes.len()).map(|i| objects[i % 8].clone()).collect();
             tree.object_bounds = boxes;
             let all: Vec<u32> = (0..primitives.len() as u32).collect();
-            let split = tree.split_by_octant(&primitives, &node, &all);
-            for (octant, inside) in split.iter().enumerate() {
+            let mut lists = all.clone();
+            let split = tree.split_by_octant(&primitives, &node, 0..all.len(), &mut lists);
+            for (octant, inside) in split.into_iter().enumerate() {
+                let inside = &lists[inside];
                 let bounds = Octree::octant_box(&node.bounds, node.centre, octant);
                 let expected: Vec<u32> = all
                     .iter()
@@ -653,7 +693,7 @@ mod tests {
                     .filter(|&o| tree.belongs(&primitives[o as usize], o, &bounds))
                     .collect();
                 assert_eq!(
-                    inside, &expected,
+                    inside, expected,
                     "octant {octant}, exact overlap {exact_overlap}"
                 );
             }
