@@ -171,6 +171,7 @@ fn quick_writes_every_cell_table_and_plot() {
         assert_eq!(row["status"], "measured", "{row:?}");
         assert_eq!(row["shadows"], "light-buffer", "the default stage");
         assert_eq!(row["spp"], "1");
+        assert_eq!(row["tile"], "64", "the default tile at 1 spp");
         assert_eq!(row["repeats"], "1");
         for column in [
             "primary_s_median",

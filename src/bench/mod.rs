@@ -367,6 +367,8 @@ pub struct Row {
     pub width: u32,
     pub height: u32,
     pub spp: u32,
+    /// The side of the screen tiles in pixels.
+    pub tile: u32,
     pub primary_rays: u64,
     pub outcome: Outcome,
 }
@@ -743,6 +745,7 @@ impl Bench {
                     width: cell.width,
                     height: cell.height,
                     spp: cell.spp,
+                    tile: self.settings(cell).tile_pixels,
                     primary_rays: cell.primary_rays(),
                     outcome: match skip {
                         Some(reason) => Outcome::Skipped(reason),

@@ -161,6 +161,7 @@ pub fn columns(meta: &Meta, row: &Row) -> Vec<(String, Value)> {
         ("width".into(), json!(row.width)),
         ("height".into(), json!(row.height)),
         ("spp".into(), json!(row.spp)),
+        ("tile".into(), json!(row.tile)),
         ("primary_rays".into(), json!(row.primary_rays)),
         (
             "status".into(),
