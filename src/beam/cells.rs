@@ -24,14 +24,21 @@ pub struct BeamCells {
     /// For every node that is a cell, its objects as a range of `objects`.
     ranges: Vec<(u32, u32)>,
     objects: Vec<u32>,
+    /// For every object, the cells holding it:
+    /// `object_cells[object_cells_start[o]..object_cells_start[o + 1]]`.
+    object_cells_start: Vec<u32>,
+    object_cells: Vec<NodeId>,
 }
 
 impl BeamCells {
-    /// Bytes held: the node-to-cell table, the ranges and the object lists.
+    /// Bytes held: the node-to-cell table, the ranges, the object lists and
+    /// each object's cells.
     pub fn bytes(&self) -> usize {
         self.cell_of.len() * std::mem::size_of::<NodeId>()
             + self.ranges.len() * std::mem::size_of::<(u32, u32)>()
             + self.objects.len() * std::mem::size_of::<u32>()
+            + self.object_cells_start.len() * std::mem::size_of::<u32>()
+            + self.object_cells.len() * std::mem::size_of::<NodeId>()
     }
 
     /// The number of cells.
@@ -88,10 +95,28 @@ impl BeamCells {
                 objects.extend_from_slice(&list);
             }
         }
+        // Each object's cells, by a counting sort of the cells' lists.
+        let mut object_cells_start = vec![0u32; tree.object_bounds.len() + 1];
+        for &o in &objects {
+            object_cells_start[o as usize + 1] += 1;
+        }
+        for o in 0..tree.object_bounds.len() {
+            object_cells_start[o + 1] += object_cells_start[o];
+        }
+        let mut next = object_cells_start.clone();
+        let mut object_cells = vec![NO_NODE; objects.len()];
+        for (cell, &(from, to)) in ranges.iter().enumerate() {
+            for &o in &objects[from as usize..to as usize] {
+                object_cells[next[o as usize] as usize] = cell as NodeId;
+                next[o as usize] += 1;
+            }
+        }
         BeamCells {
             cell_of,
             ranges,
             objects,
+            object_cells_start,
+            object_cells,
         }
     }
 
@@ -121,22 +146,25 @@ impl BeamCells {
         &table[from as usize..to as usize]
     }
 
-    /// The cells' lists, each sorted by `rank[object]` (distinct ranks,
-    /// as [`rank_by`] gives them), as `(rank, object)` integers compared in
-    /// registers instead of ranks looked up.
+    /// The cells' lists, each sorted by `rank[object]` (a permutation of
+    /// the objects, as [`rank_by`] gives it): the objects taken in rank
+    /// order, each appended to the lists of its cells, so linear in the
+    /// references, with no sort.
     pub fn sorted_by_rank(&self, rank: &[u32]) -> Vec<u32> {
-        let mut table = self.objects.clone();
-        let mut keyed = Vec::new();
-        for &(from, to) in self.ranges.iter().filter(|r| r.0 < r.1) {
-            let list = &mut table[from as usize..to as usize];
-            keyed.clear();
-            keyed.extend(
-                list.iter()
-                    .map(|&o| (rank[o as usize] as u64) << 32 | o as u64),
+        let mut by_rank = vec![0u32; rank.len()];
+        for (o, &r) in rank.iter().enumerate() {
+            by_rank[r as usize] = o as u32;
+        }
+        let mut table = vec![0u32; self.objects.len()];
+        let mut next: Vec<u32> = self.ranges.iter().map(|r| r.0).collect();
+        for &o in &by_rank {
+            let (from, to) = (
+                self.object_cells_start[o as usize],
+                self.object_cells_start[o as usize + 1],
             );
-            keyed.sort_unstable();
-            for (slot, &key) in list.iter_mut().zip(&keyed) {
-                *slot = key as u32;
+            for &cell in &self.object_cells[from as usize..to as usize] {
+                table[next[cell as usize] as usize] = o;
+                next[cell as usize] += 1;
             }
         }
         table
