@@ -327,8 +327,9 @@ struct BuildArgs {
     /// to ray-by-ray tracing.
     #[arg(long, default_value_t = BeamOptions::default().threshold)]
     beam_threshold: usize,
-    /// Beam: how beams, and the rays they hand over, find the neighbour
-    /// across a face: links, samet or root.
+    /// Beam: how beams (and the rays they hand over, when the accelerator
+    /// is the beams' own octree walk) find the neighbour across a face:
+    /// links, samet or root.
     #[arg(long, value_name = "links|samet|root", default_value = BeamOptions::default().neighbours.name(),
           value_parser = parse_neighbours)]
     beam_neighbours: BeamNeighbours,

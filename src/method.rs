@@ -10,8 +10,10 @@
 //! `octree-links` (its T.Haces).
 //!
 //! Invariants: every method is exact (each query's answer is brute force's,
-//! [`crate::accel`], [`crate::visibility`]); rays that beams hand over keep
-//! walking the beams' own octree from the cell where they were handed over;
+//! [`crate::accel`], [`crate::visibility`]); rays that beams hand over go
+//! through the method's accelerator when it is exact, from the eye, and
+//! otherwise walk the beams' own octree from the cell where they were
+//! handed over (`embree-native`, inexact, is never handed primary rays);
 //! when the accelerator is that very walk (the same octree options and
 //! neighbour finder), it is built once and serves both.
 
@@ -271,7 +273,9 @@ impl PrimaryVisibility for Composed<'_> {
     ) {
         match &self.parts {
             Parts::Beam { tracer, accel } => {
-                tracer.first_hits_handing_to(accel.as_deref(), grid, tile, hits, stats, traces)
+                // Only an exact accelerator may finish primary rays.
+                let handoff = accel.as_deref().filter(|_| self.name.accel.is_exact());
+                tracer.first_hits_handing_to(handoff, grid, tile, hits, stats, traces)
             }
             Parts::Rays(accel) => {
                 RayByRay { accel: &**accel }.first_hits(grid, tile, hits, stats, traces)

@@ -120,6 +120,29 @@ fn embree_native_agrees_with_brute_force_but_on_silhouettes() {
     }
 }
 
+/// Beams with `embree-native` for the other rays keep their primary
+/// visibility exact: the samples they hand over walk the beams' octree, not
+/// Embree's f32 kernels. A threshold above any beam's samples hands every
+/// sample over after its first occupied cell.
+#[test]
+fn beams_never_hand_primary_rays_to_embree_native() {
+    // rings-7 at 513x513: where embree-native alone differs most (above).
+    for name in ["rings-7", "gears-4"] {
+        let scene = load_spd(name);
+        let grid = SampleGrid::new(Camera::new(&scene.view, 513, 513).unwrap(), 1, None);
+        let exact = objects_seen(
+            &grid,
+            &Method::of(MethodName::rays(AccelKind::BvhSah)),
+            &scene,
+        );
+        let mut method = Method::of(MethodName::beam(AccelKind::EmbreeNative));
+        if let Some(beam) = &mut method.beam {
+            beam.threshold = 1_000_000;
+        }
+        assert_eq!(objects_seen(&grid, &method, &scene), exact, "{name}");
+    }
+}
+
 #[test]
 fn stats_report_embree_build_quality_and_time() {
     for (accel, geometry) in [("embree", "geometry"), ("embree-native", "triangles")] {

@@ -146,14 +146,23 @@ impl BeamCells {
         &table[from as usize..to as usize]
     }
 
-    /// The cells' lists, each sorted by `rank[object]` (a permutation of
-    /// the objects, as [`rank_by`] gives it): the objects taken in rank
-    /// order, each appended to the lists of its cells, so linear in the
-    /// references, with no sort.
+    /// The cells' lists, each sorted by `rank[object]`: the objects taken
+    /// in rank order, each appended to the lists of its cells, so linear in
+    /// the references, with no sort.
+    ///
+    /// # Panics
+    /// Unless `rank` is a permutation of the objects (as [`rank_by`] gives).
     pub fn sorted_by_rank(&self, rank: &[u32]) -> Vec<u32> {
-        let mut by_rank = vec![0u32; rank.len()];
+        assert_eq!(
+            rank.len() + 1,
+            self.object_cells_start.len(),
+            "a rank per object"
+        );
+        let mut by_rank = vec![u32::MAX; rank.len()];
         for (o, &r) in rank.iter().enumerate() {
-            by_rank[r as usize] = o as u32;
+            let slot = &mut by_rank[r as usize];
+            assert_eq!(*slot, u32::MAX, "ranks are distinct");
+            *slot = o as u32;
         }
         let mut table = vec![0u32; self.objects.len()];
         let mut next: Vec<u32> = self.ranges.iter().map(|r| r.0).collect();

@@ -3,7 +3,8 @@
 
 use crate::accel::octree::OctreeOptions;
 
-/// How beams, and the rays they hand over, find the neighbour across a face.
+/// How beams (and the rays they hand over, when these walk the beams'
+/// octree) find the neighbour across a face.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BeamNeighbours {
     /// Precomputed neighbour links (Endl & Sommer 1994).
@@ -38,7 +39,8 @@ pub struct BeamOptions {
     /// The octree the beams cross (and the handed-over rays walk, when the
     /// method's accelerator is this walk).
     pub octree: OctreeOptions,
-    /// How beams and handed-over rays find neighbours.
+    /// How beams (and handed-over rays walking their octree) find
+    /// neighbours.
     pub neighbours: BeamNeighbours,
     /// Below this many unfinished samples after an occupied cell, trace them
     /// one by one. Default 32, chosen by instruction counts (callgrind) of

@@ -125,8 +125,8 @@ impl PrimaryVisibility for BeamTracer<'_> {
 impl BeamTracer<'_> {
     /// [`PrimaryVisibility::first_hits`], the samples the beams hand over
     /// traced from the eye through `handoff` when given, instead of by the
-    /// octree's walk from their cell (the same hits: `handoff` is exact,
-    /// and the earliest of its hit and the beams' is kept).
+    /// octree's walk from their cell: the same hits, as `handoff` must be
+    /// exact (the earliest of its hit and the beams' is kept).
     pub fn first_hits_handing_to(
         &self,
         handoff: Option<&dyn Accelerator>,

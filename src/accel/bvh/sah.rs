@@ -197,7 +197,8 @@ struct Settings {
 }
 
 /// The most nodes of a binary tree over `refs` references, each leaf
-/// holding at least one: room reserved so that a build never moves them.
+/// holding at least one: room reserved so that a build never grows its
+/// node vectors (the whole tree's is shrunk to fit once, at the end).
 fn most_nodes(refs: usize) -> usize {
     (2 * refs).saturating_sub(1)
 }

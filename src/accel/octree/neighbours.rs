@@ -54,24 +54,39 @@ impl Octree {
         face: Face,
         levels_climbed: &mut u64,
     ) -> Option<NodeId> {
+        self.neighbour_from_parents(id, face, |parent| {
+            *levels_climbed += 1;
+            self.neighbour_samet(parent, face, levels_climbed)
+        })
+    }
+
+    /// One step of Samet's method: the neighbour of `id` across `face` is
+    /// its sibling, or else `parents_neighbour(parent)`, the parent's
+    /// neighbour across that face (asked only then), if that is a leaf or
+    /// none, or else that neighbour's child mirrored across the face.
+    fn neighbour_from_parents(
+        &self,
+        id: NodeId,
+        face: Face,
+        parents_neighbour: impl FnOnce(NodeId) -> Option<NodeId>,
+    ) -> Option<NodeId> {
         let node = self.node(id);
         if node.parent == NO_NODE {
             return None;
         }
-        let parent = self.node(node.parent);
         let axis_bit = 1u8 << face.axis();
+        let mirrored = (node.octant ^ axis_bit) as usize;
         let on_face_side = (node.octant & axis_bit != 0) == face.positive();
         if !on_face_side {
-            return Some(parent.child((node.octant ^ axis_bit) as usize));
+            return Some(self.node(node.parent).child(mirrored));
         }
-        *levels_climbed += 1;
-        let across = self.neighbour_samet(node.parent, face, levels_climbed)?;
+        let across = parents_neighbour(node.parent)?;
         let across_node = self.node(across);
-        if across_node.is_leaf() {
-            Some(across)
+        Some(if across_node.is_leaf() {
+            across
         } else {
-            Some(across_node.child((node.octant ^ axis_bit) as usize))
-        }
+            across_node.child(mirrored)
+        })
     }
 
     /// Glassner's answer to the same question: from the root, descend towards
@@ -130,31 +145,21 @@ pub struct NeighbourLinks {
 }
 
 impl NeighbourLinks {
-    /// Samet's answers for every node, top down: a node's neighbour across a
-    /// face is its sibling, or else its parent's neighbour across that face
-    /// (already linked: parents come before their children) if that is a
-    /// leaf or none, or else that neighbour's child mirrored across the
-    /// face; the recursion of [`Octree::neighbour_samet`] with its climb
-    /// looked up, so one step per node and face.
+    /// Samet's answers for every node, top down: each node's by one step
+    /// of his method from its parent's, already linked (parents come before
+    /// their children), so one step per node and face instead of a climb.
     pub fn build(tree: &Octree) -> NeighbourLinks {
         let start = std::time::Instant::now();
         let mut links = vec![[NO_NODE; 6]; tree.nodes.len()];
         for id in 1..tree.nodes.len() {
-            let node = &tree.nodes[id];
-            let parent = node.parent as usize;
             for face in Face::ALL {
-                let axis_bit = 1u8 << face.axis();
-                let mirrored = (node.octant ^ axis_bit) as usize;
-                let on_face_side = (node.octant & axis_bit != 0) == face.positive();
-                links[id][face.index()] = if !on_face_side {
-                    tree.nodes[parent].child(mirrored)
-                } else {
-                    match links[parent][face.index()] {
-                        NO_NODE => NO_NODE,
-                        across if tree.node(across).is_leaf() => across,
-                        across => tree.node(across).child(mirrored),
-                    }
+                let linked = |parent: NodeId| {
+                    let across = links[parent as usize][face.index()];
+                    (across != NO_NODE).then_some(across)
                 };
+                links[id][face.index()] = tree
+                    .neighbour_from_parents(id as NodeId, face, linked)
+                    .unwrap_or(NO_NODE);
             }
         }
         NeighbourLinks {
