@@ -15,22 +15,16 @@
 # scenes/README.md says), linked as scenes/balls-6.nff (ignored by git) and
 # run after the others when set (about five minutes more).
 set -euo pipefail
-caller=$PWD
-balls6=${BALLS6:-}
-if [ -n "$balls6" ]; then
-    case $balls6 in /*) ;; *) balls6=$caller/$balls6 ;; esac
-    if [ ! -f "$balls6" ]; then
-        echo "beam-all.sh: BALLS6=$balls6 is not a file" >&2
-        exit 2
-    fi
-fi
+# shellcheck source=docs/bench/balls6.sh
+source "$(dirname "$0")/balls6.sh"
+balls6_from_env beam-all.sh
 cd "$(dirname "$0")/../.."
 cargo build --release --features embree
 out=docs/bench/beam-all
 scenes=balls-4,gears-4,lattice-12,mount-6,rings-7,teapot-6,tetra-6,tree-11
 scenes=$scenes,balls-5,teapot-12,teapot-24,paper-random,paper-cluster
 if [ -n "$balls6" ]; then
-    [ -e scenes/balls-6.nff ] || ln -s "$balls6" scenes/balls-6.nff
+    link_balls6
     scenes=$scenes,balls-6
 fi
 ./target/release/octobeam bench --primary-only --scenes "$scenes" \

@@ -15,14 +15,14 @@ absolute() { case $1 in /*) echo "$1" ;; *) echo "$caller/$1" ;; esac; }
 old=$(absolute "$1")
 new=$(absolute "$2")
 repeats=${3:-5}
-balls6=${BALLS6:-}
+# shellcheck source=docs/bench/balls6.sh
+source "$(dirname "$0")/balls6.sh"
+balls6_from_env builds.sh
 cd "$(dirname "$0")/../.."
 scenes="balls-4 gears-4 lattice-12 mount-6 rings-7 teapot-6 tetra-6 tree-11"
 scenes="$scenes balls-5 teapot-12 teapot-24 paper-random paper-cluster"
 if [ -n "$balls6" ]; then
-    balls6=$(absolute "$balls6")
-    [ -f "$balls6" ] || { echo "builds.sh: BALLS6=$balls6 is not a file" >&2; exit 2; }
-    [ -e scenes/balls-6.nff ] || ln -s "$balls6" scenes/balls-6.nff
+    link_balls6
     scenes="$scenes balls-6"
 fi
 seconds() { "$1" stats "$2" | sed -n 's/^  "build_seconds": \([0-9.e-]*\),*$/\1/p'; }

@@ -47,14 +47,9 @@ for s in ${requested[@]+"${requested[@]}"}; do
     esac
 done
 
-balls6=${BALLS6:-}
-if [ -n "$balls6" ]; then
-    case $balls6 in /*) ;; *) balls6=$caller/$balls6 ;; esac
-    if [ ! -f "$balls6" ]; then
-        echo "sweeps.sh: BALLS6=$balls6 is not a file" >&2
-        exit 2
-    fi
-fi
+# shellcheck source=docs/bench/balls6.sh
+source "$(dirname "$0")/balls6.sh"
+balls6_from_env sweeps.sh
 
 cd "$(dirname "$0")/../.."
 cargo build --release
