@@ -745,7 +745,7 @@ impl Bench {
                     width: cell.width,
                     height: cell.height,
                     spp: cell.spp,
-                    tile: self.settings(cell).tile_pixels,
+                    tile: self.tile_pixels(cell),
                     primary_rays: cell.primary_rays(),
                     outcome: match skip {
                         Some(reason) => Outcome::Skipped(reason),
@@ -784,6 +784,14 @@ impl Bench {
         }
     }
 
+    /// The screen tile side of `cell`: the one asked for, or the default
+    /// for its samples per pixel.
+    fn tile_pixels(&self, cell: &Cell) -> u32 {
+        self.config
+            .tile_pixels
+            .unwrap_or(crate::render::default_tile(cell.spp))
+    }
+
     /// The render settings of `cell`.
     fn settings(&self, cell: &Cell) -> RenderSettings {
         RenderSettings {
@@ -792,10 +800,7 @@ impl Bench {
             spp: cell.spp,
             jitter_seed: None,
             max_depth: self.config.max_depth,
-            tile_pixels: self
-                .config
-                .tile_pixels
-                .unwrap_or(crate::render::default_tile(cell.spp)),
+            tile_pixels: self.tile_pixels(cell),
             show: None,
             time_phases: false,
             region: None,
