@@ -274,7 +274,9 @@ impl<'s, const W: usize> WideBvh<'s, W> {
 ///
 /// # Safety
 /// Every operation requires the processor to have the instructions it uses;
-/// `load` and `store` take `STEP` valid, unaligned `f64`s.
+/// `load` and `store` take `STEP` valid `f64`s, aligned to `STEP * 8` bytes
+/// (a node's planes and [`Entries`] are aligned to 32, and lanes start at
+/// multiples of `STEP`).
 trait Lanes: Copy {
     const STEP: usize;
     unsafe fn splat(x: f64) -> Self;
@@ -373,8 +375,8 @@ vector_lanes!(
     __m128d,
     2,
     _mm_set1_pd,
-    _mm_loadu_pd,
-    _mm_storeu_pd,
+    _mm_load_pd,
+    _mm_store_pd,
     _mm_sub_pd,
     _mm_mul_pd,
     _mm_max_pd,
@@ -386,8 +388,8 @@ vector_lanes!(
     __m256d,
     4,
     _mm256_set1_pd,
-    _mm256_loadu_pd,
-    _mm256_storeu_pd,
+    _mm256_load_pd,
+    _mm256_store_pd,
     _mm256_sub_pd,
     _mm256_mul_pd,
     _mm256_max_pd,
@@ -407,7 +409,7 @@ unsafe fn slabs<L: Lanes, const W: usize>(
     node: &WideNode<W>,
     test: &LaneTest,
     cull: f64,
-    enter: &mut [f64; W],
+    enter: &mut Entries<W>,
 ) -> u32 {
     let mut entered = 0;
     for lane in (0..W).step_by(L::STEP) {
@@ -416,7 +418,9 @@ unsafe fn slabs<L: Lanes, const W: usize>(
         for axis in 0..3 {
             let (origin, scale) = (L::splat(test.origin[axis]), L::splat(test.inv_dir[axis]));
             // SAFETY: plane indices are below 6 (`LaneTest::new`) and
-            // `lane + L::STEP <= W` (W is a multiple of every step).
+            // `lane + L::STEP <= W` (W is a multiple of every step); each
+            // plane's row starts the node (aligned to 32) plus a multiple
+            // of `W * 8` bytes, and `lane` is a multiple of `L::STEP`.
             let n = L::load(
                 node.planes
                     .get_unchecked(test.near[axis])
@@ -427,11 +431,15 @@ unsafe fn slabs<L: Lanes, const W: usize>(
             near = L::max(n.sub(origin).mul(scale), near);
             far = L::min(f.sub(origin).mul(scale), far);
         }
-        near.store(enter.as_mut_ptr().add(lane));
+        near.store(enter.0.as_mut_ptr().add(lane));
         entered |= L::entered(near, far) << lane;
     }
     entered
 }
+
+/// The lanes' entry distances, aligned for vector stores.
+#[repr(C, align(32))]
+struct Entries<const W: usize>([f64; W]);
 
 impl<const W: usize> WideBvh<'_, W> {
     /// The traversal compiled with AVX enabled, so that its node tests
@@ -492,7 +500,7 @@ impl<const W: usize> WideBvh<'_, W> {
                 let node = &self.nodes[current.child as usize];
                 nodes += 1;
                 boxes += node.len as u64;
-                let mut enter = [0.0; W];
+                let mut enter = Entries([0.0; W]);
                 let mut entered =
                     slabs::<L, W>(node, &lanes, cull, &mut enter) & ((1 << node.len) - 1);
                 if entered != 0 {
@@ -506,12 +514,12 @@ impl<const W: usize> WideBvh<'_, W> {
                     // lane order), or in lane order for a query that does
                     // not gain from it; all but the first pushed, farthest
                     // first.
-                    let mut hit = [(node.slots[lane], enter[lane]); W];
+                    let mut hit = [(node.slots[lane], enter.0[lane]); W];
                     let mut n = 1;
                     while entered != 0 {
                         let lane = entered.trailing_zeros() as usize;
                         entered &= entered - 1;
-                        let e = enter[lane];
+                        let e = enter.0[lane];
                         let mut at = n;
                         while Q::NEAREST_FIRST && at > 0 && hit[at - 1].1 > e {
                             hit[at] = hit[at - 1];
