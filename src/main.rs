@@ -202,7 +202,8 @@ struct ResolutionArgs {
 struct MethodArgs {
     /// How primary rays are traced: `beam` (in beams through an octree) or
     /// `rays` (one by one through --accel) [default: beam, the fastest exact
-    /// combination measured with --accel bvh-wide; see the README].
+    /// combination measured with --accel bvh-wide, when the image has at
+    /// least 16 samples per object; rays otherwise; see the README].
     #[arg(long, value_enum)]
     primary: Option<PrimaryArg>,
     /// The accelerator of every ray the primary stage does not trace: brute,
@@ -243,8 +244,10 @@ fn parse_accel(s: &str) -> Result<AccelChoice, String> {
 }
 
 impl MethodArgs {
-    /// The method asked for, with the build options given.
-    fn method(&self) -> Result<Method, String> {
+    /// The method asked for, with the build options given, for an image of
+    /// `samples` primary samples of a scene of `objects` objects (which
+    /// decide the primary stage when none is asked for).
+    fn method(&self, samples: u64, objects: usize) -> Result<Method, String> {
         let name =
             match (self.accel, self.primary) {
                 (Some(AccelChoice::PaperBeam), Some(PrimaryArg::Rays)) => return Err(
@@ -254,7 +257,7 @@ impl MethodArgs {
                 (Some(AccelChoice::PaperBeam), _) => MethodName::PAPER_BEAM,
                 (accel, primary) => MethodName {
                     primary: match primary {
-                        None => MethodName::DEFAULT.primary,
+                        None => PrimaryKind::default_for(samples, objects),
                         Some(PrimaryArg::Rays) => PrimaryKind::Rays,
                         Some(PrimaryArg::Beam) => PrimaryKind::Beam,
                     },
@@ -896,7 +899,9 @@ fn run_render(args: RenderArgs) -> CliResult {
     args.image.check(&args.output)?;
     refuse_to_overwrite(&args.output, args.scene.as_deref())?;
     let grid = settings.sample_grid(&scene)?;
-    let method = args.method.method()?;
+    let method = args
+        .method
+        .method(settings.image_samples(), scene.objects.len())?;
     let record = || RenderRecord::new(&scene, &settings, &method);
     if args.skip_existing && already_rendered(&args.output, &record(), &region)? {
         eprintln!(
@@ -1068,7 +1073,10 @@ fn run_hits(args: HitsArgs) -> CliResult {
         refuse_to_overwrite(path, Some(&args.scene))?;
     }
     let grid = settings.sample_grid(&scene)?;
-    let method = args.method.method()?.build(&scene.objects);
+    let method = args
+        .method
+        .method(settings.image_samples(), scene.objects.len())?
+        .build(&scene.objects);
     let hits = octobeam::hits::region_hits(&grid, &method, &region);
     if args.summary {
         print_line(&hits.iter().filter(|h| h.is_some()).count().to_string())?;
@@ -1150,7 +1158,9 @@ fn run_info(args: InfoArgs) -> CliResult {
 
 fn run_stats(args: StatsArgs) -> CliResult {
     let scene = load_scene(Some(&args.scene), &args.scene_args)?;
-    let method = args.method.method()?;
+    // The primary stage render would take at the scene's own resolution.
+    let samples = RenderSettings::for_scene(&scene).image_samples();
+    let method = args.method.method(samples, scene.objects.len())?;
     let start = Instant::now();
     let built = method.build(&scene.objects);
     let build_seconds = start.elapsed().as_secs_f64();

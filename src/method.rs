@@ -42,7 +42,28 @@ impl PrimaryKind {
             PrimaryKind::Beam => "beam",
         }
     }
+
+    /// The primary stage of `render` and `hits` when none is asked for, for
+    /// an image of `samples` primary samples (the whole image's, whatever
+    /// region is rendered) of a scene of `objects` objects: beams when there
+    /// are at least [`BEAM_SAMPLES_PER_OBJECT`] samples per object, rays
+    /// otherwise. Beams pay for their octree and camera view per object and
+    /// save per sample; with fewer samples per object than that, build and
+    /// primary visibility took longer with beams than with the rays of
+    /// `bvh-wide` (`docs/design/defaults.md`, "Beams or rays"). Both are
+    /// exact, so the image is the same either way.
+    pub fn default_for(samples: u64, objects: usize) -> PrimaryKind {
+        if samples >= BEAM_SAMPLES_PER_OBJECT.saturating_mul(objects as u64) {
+            PrimaryKind::Beam
+        } else {
+            PrimaryKind::Rays
+        }
+    }
 }
+
+/// Fewest primary samples per object for which the default traces primary
+/// rays in beams ([`PrimaryKind::default_for`]).
+pub const BEAM_SAMPLES_PER_OBJECT: u64 = 16;
 
 /// A method by name: its primary stage and its accelerator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -72,9 +93,11 @@ impl MethodName {
     /// rest, on the beams' own octree.
     pub const PAPER_BEAM: MethodName = MethodName::beam(AccelKind::OctreeLinks);
 
-    /// The default of `render` and `hits`, and a row of the bench's paper
-    /// matrix: the fastest exact combination by measurement, beams and the
-    /// wide BVH (`docs/design/defaults.md`, "The default method").
+    /// The default of `render` and `hits` (with rays instead of beams for
+    /// few samples per object, [`PrimaryKind::default_for`]), and a row of
+    /// the bench's paper matrix: the fastest exact combination by
+    /// measurement, beams and the wide BVH (`docs/design/defaults.md`, "The
+    /// default method").
     pub const DEFAULT: MethodName = MethodName::beam(AccelKind::BvhWide);
 
     /// Every ray-by-ray method, then the paper's beam method, then beams

@@ -166,6 +166,73 @@ fn render_stats_prints_json() {
     assert!(png.exists());
 }
 
+/// Without `--primary`, `render`, `hits` and `stats` trace primary rays in
+/// beams from 16 samples per object up and one by one below; `--primary
+/// beam` asks for beams at any size, and the image is the same either way.
+#[test]
+fn default_primary_stage_follows_samples_per_object() {
+    let dir = scratch("default_primary");
+    let scene = "scenes/tetra-6.nff"; // 4096 objects: beams from 65,536 samples
+                                      // Runs `command` on the scene at `size`x`size`; its stdout and the file written.
+    let run = |command: &str, name: &str, size: &str, extra: &[&str]| {
+        let file = dir.join(name);
+        let mut args = vec![
+            command,
+            scene,
+            "-o",
+            s(&file),
+            "--width",
+            size,
+            "--height",
+            size,
+        ];
+        args.extend_from_slice(extra);
+        let out = octobeam(&args);
+        succeeded(&out, name);
+        (stdout(&out), std::fs::read(&file).expect("file written"))
+    };
+    // render --stats: the primary stage it took, and the image.
+    let render = |name: &str, size: &str, spp: &str, extra: &[&str]| {
+        let (report, image) = run(
+            "render",
+            name,
+            size,
+            &[&["--spp", spp, "--stats"], extra].concat(),
+        );
+        let report: Value = serde_json::from_str(&report).expect("JSON");
+        (
+            report["primary"].as_str().expect("primary").to_string(),
+            image,
+        )
+    };
+    let (few, few_image) = render("few.ppm", "63", "1", &[]);
+    assert_eq!(few, "rays", "63x63 is fewer than 16 samples per object");
+    let (forced, forced_image) = render("forced.ppm", "63", "1", &["--primary", "beam"]);
+    assert_eq!(forced, "beam");
+    assert!(
+        few_image == forced_image,
+        "the same image with beams and rays"
+    );
+    assert_eq!(
+        render("enough.ppm", "256", "1", &[]).0,
+        "beam",
+        "65,536 samples"
+    );
+    assert_eq!(
+        render("spp.ppm", "64", "16", &[]).0,
+        "beam",
+        "64x64 at 16 spp"
+    );
+    let asked = render("rays.ppm", "256", "1", &["--primary", "rays"]).0;
+    assert_eq!(asked, "rays");
+    // stats: the stage render takes at the scene's own resolution (512x512).
+    let stats = json(&octobeam(&["stats", scene]), "stats");
+    assert_eq!(stats["primary"], "beam");
+    // hits: the same dump by default (rays here) and with beams.
+    let default_dump = run("hits", "default.hits", "63", &[]).1;
+    assert!(default_dump == run("hits", "beam.hits", "63", &["--primary", "beam"]).1);
+}
+
 #[test]
 fn malformed_file_fails_with_its_line() {
     let dir = scratch("malformed");
