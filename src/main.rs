@@ -202,8 +202,9 @@ struct ResolutionArgs {
 struct MethodArgs {
     /// How primary rays are traced: `beam` (in beams through an octree) or
     /// `rays` (one by one through --accel) [default: beam, the fastest exact
-    /// combination measured with --accel bvh-wide, when the image has at
-    /// least 16 samples per object; rays otherwise; see the README].
+    /// combination measured with --accel bvh-wide; with bvh-wide, rays when
+    /// the image has fewer than 16 samples per object (stats: at the scene's
+    /// own resolution); see the README].
     #[arg(long, value_enum)]
     primary: Option<PrimaryArg>,
     /// The accelerator of every ray the primary stage does not trace: brute,
@@ -255,17 +256,20 @@ impl MethodArgs {
                         .into(),
                 ),
                 (Some(AccelChoice::PaperBeam), _) => MethodName::PAPER_BEAM,
-                (accel, primary) => MethodName {
-                    primary: match primary {
-                        None => PrimaryKind::default_for(samples, objects),
-                        Some(PrimaryArg::Rays) => PrimaryKind::Rays,
-                        Some(PrimaryArg::Beam) => PrimaryKind::Beam,
-                    },
-                    accel: match accel {
+                (accel, primary) => {
+                    let accel = match accel {
                         Some(AccelChoice::Accel(kind)) => kind,
                         _ => MethodName::DEFAULT.accel,
-                    },
-                },
+                    };
+                    MethodName {
+                        primary: match primary {
+                            None => PrimaryKind::default_for(accel, samples, objects),
+                            Some(PrimaryArg::Rays) => PrimaryKind::Rays,
+                            Some(PrimaryArg::Beam) => PrimaryKind::Beam,
+                        },
+                        accel,
+                    }
+                }
             };
         Ok(self.build.method(name))
     }
@@ -643,7 +647,7 @@ struct BenchArgs {
     /// grid, bvh-gs, bvh-sah, bvh-wide), beam+ACCEL for primary rays in beams and the
     /// rest through ACCEL, or beam for the paper's beam method
     /// (beam+octree-links) [default: every accelerator, beam and the default
-    /// method beam+bvh-wide; with --quick the paper's four: bvh-gs,
+    /// method with beams, beam+bvh-wide; with --quick the paper's four: bvh-gs,
     /// octree-samet, octree-links, beam].
     #[arg(long, alias = "accels", value_delimiter = ',', value_name = "METHOD,...",
           value_parser = parse_method)]

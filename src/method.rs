@@ -43,17 +43,22 @@ impl PrimaryKind {
         }
     }
 
-    /// The primary stage of `render` and `hits` when none is asked for, for
-    /// an image of `samples` primary samples (the whole image's, whatever
-    /// region is rendered) of a scene of `objects` objects: beams when there
-    /// are at least [`BEAM_SAMPLES_PER_OBJECT`] samples per object, rays
-    /// otherwise. Beams pay for their octree and camera view per object and
-    /// save per sample; with fewer samples per object than that, build and
-    /// primary visibility took longer with beams than with the rays of
-    /// `bvh-wide` (`docs/design/defaults.md`, "Beams or rays"). Both are
-    /// exact, so the image is the same either way.
-    pub fn default_for(samples: u64, objects: usize) -> PrimaryKind {
-        if samples >= BEAM_SAMPLES_PER_OBJECT.saturating_mul(objects as u64) {
+    /// The primary stage of `render`, `hits` and `stats` when none is asked
+    /// for, with `accel` for the other rays, for an image of `samples`
+    /// primary samples (the whole image's, whatever region is rendered;
+    /// `stats`: the scene's own resolution at 1 spp) of a scene of `objects`
+    /// objects: with `bvh-wide`, beams when there are at least
+    /// [`BEAM_SAMPLES_PER_OBJECT`] samples per object and rays otherwise;
+    /// with any other accelerator, beams. Beams pay for their octree and
+    /// camera view per object and save per sample; with fewer samples per
+    /// object than that, build and primary visibility took longer with
+    /// beams than with the rays of `bvh-wide` (`docs/design/defaults.md`,
+    /// "Beams or rays"), the only accelerator the rule was measured with.
+    /// Both are exact, so the image is the same either way.
+    pub fn default_for(accel: AccelKind, samples: u64, objects: usize) -> PrimaryKind {
+        if accel != AccelKind::BvhWide
+            || samples >= BEAM_SAMPLES_PER_OBJECT.saturating_mul(objects as u64)
+        {
             PrimaryKind::Beam
         } else {
             PrimaryKind::Rays
@@ -93,8 +98,8 @@ impl MethodName {
     /// rest, on the beams' own octree.
     pub const PAPER_BEAM: MethodName = MethodName::beam(AccelKind::OctreeLinks);
 
-    /// The default of `render` and `hits` (with rays instead of beams for
-    /// few samples per object, [`PrimaryKind::default_for`]), and a row of
+    /// The default of `render`, `hits` and `stats` (with rays instead of
+    /// beams for few samples per object, [`PrimaryKind::default_for`]), and a row of
     /// the bench's paper matrix: the fastest exact combination by
     /// measurement, beams and the wide BVH (`docs/design/defaults.md`, "The
     /// default method").

@@ -166,15 +166,19 @@ fn render_stats_prints_json() {
     assert!(png.exists());
 }
 
-/// Without `--primary`, `render`, `hits` and `stats` trace primary rays in
-/// beams from 16 samples per object up and one by one below; `--primary
-/// beam` asks for beams at any size, and the image is the same either way.
+/// Without `--primary`, `render`, `hits` and `stats` with `bvh-wide` (the
+/// default accelerator) trace primary rays in beams from 16 samples per
+/// object up and one by one below; other accelerators keep beams; an
+/// explicit `--primary` is taken as asked, and the image is the same either
+/// way.
 #[test]
 fn default_primary_stage_follows_samples_per_object() {
     let dir = scratch("default_primary");
-    let scene = "scenes/tetra-6.nff"; // 4096 objects: beams from 65,536 samples
-                                      // Runs `command` on the scene at `size`x`size`; its stdout and the file written.
-    let run = |command: &str, name: &str, size: &str, extra: &[&str]| {
+    // 4096 objects: beams from 65,536 samples.
+    let scene = "scenes/tetra-6.nff";
+    // Runs `command` on the scene at `width`x`height`; its stdout and the
+    // file it wrote.
+    let run = |command: &str, name: &str, (width, height): (&str, &str), extra: &[&str]| {
         let file = dir.join(name);
         let mut args = vec![
             command,
@@ -182,9 +186,9 @@ fn default_primary_stage_follows_samples_per_object() {
             "-o",
             s(&file),
             "--width",
-            size,
+            width,
             "--height",
-            size,
+            height,
         ];
         args.extend_from_slice(extra);
         let out = octobeam(&args);
@@ -192,45 +196,63 @@ fn default_primary_stage_follows_samples_per_object() {
         (stdout(&out), std::fs::read(&file).expect("file written"))
     };
     // render --stats: the primary stage it took, and the image.
-    let render = |name: &str, size: &str, spp: &str, extra: &[&str]| {
-        let (report, image) = run(
-            "render",
-            name,
-            size,
-            &[&["--spp", spp, "--stats"], extra].concat(),
-        );
+    let render = |name: &str, size: (&str, &str), extra: &[&str]| {
+        let (report, image) = run("render", name, size, &[&["--stats"], extra].concat());
         let report: Value = serde_json::from_str(&report).expect("JSON");
         (
             report["primary"].as_str().expect("primary").to_string(),
             image,
         )
     };
-    let (few, few_image) = render("few.ppm", "63", "1", &[]);
-    assert_eq!(few, "rays", "63x63 is fewer than 16 samples per object");
-    let (forced, forced_image) = render("forced.ppm", "63", "1", &["--primary", "beam"]);
+    let stage = |name: &str, size: (&str, &str), extra: &[&str]| render(name, size, extra).0;
+    let (few, few_image) = render("few.ppm", ("256", "255"), &[]);
+    assert_eq!(few, "rays", "65,280 samples: just under 16 per object");
+    let (forced, forced_image) = render("forced.ppm", ("256", "255"), &["--primary", "beam"]);
     assert_eq!(forced, "beam");
     assert!(
         few_image == forced_image,
         "the same image with beams and rays"
     );
     assert_eq!(
-        render("enough.ppm", "256", "1", &[]).0,
+        stage("enough.ppm", ("256", "256"), &[]),
         "beam",
         "65,536 samples"
     );
+    let spp = ["--spp", "16"];
     assert_eq!(
-        render("spp.ppm", "64", "16", &[]).0,
+        stage("spp.ppm", ("64", "64"), &spp),
         "beam",
         "64x64 at 16 spp"
     );
-    let asked = render("rays.ppm", "256", "1", &["--primary", "rays"]).0;
+    let asked = stage("rays.ppm", ("256", "256"), &["--primary", "rays"]);
     assert_eq!(asked, "rays");
-    // stats: the stage render takes at the scene's own resolution (512x512).
-    let stats = json(&octobeam(&["stats", scene]), "stats");
-    assert_eq!(stats["primary"], "beam");
-    // hits: the same dump by default (rays here) and with beams.
-    let default_dump = run("hits", "default.hits", "63", &[]).1;
-    assert!(default_dump == run("hits", "beam.hits", "63", &["--primary", "beam"]).1);
+    // Other accelerators keep beams, the paper's method too.
+    for accel in ["bvh-sah", "beam"] {
+        assert_eq!(
+            stage("other.ppm", ("8", "8"), &["--accel", accel]),
+            "beam",
+            "{accel}"
+        );
+    }
+    assert_eq!(
+        stage("wide.ppm", ("8", "8"), &["--accel", "bvh-wide"]),
+        "rays"
+    );
+    // A region takes the whole image's stage (so that its parts merge).
+    let region = ["--region", "0,0,16,16", "--stats"];
+    let (report, _) = run("render", "part.region", ("256", "256"), &region);
+    let report: Value = serde_json::from_str(&report).expect("JSON");
+    assert_eq!(report["primary"], "beam", "a 16x16 region of 256x256");
+    // stats: the stage render takes at the scene's own resolution, 512x512:
+    // 64 samples per object here, 7 for teapot-24's 37,248 objects.
+    let stats = |scene: &str| json(&octobeam(&["stats", scene]), "stats")["primary"].clone();
+    assert_eq!(stats(scene), "beam");
+    assert_eq!(stats("scenes/teapot-24.nff"), "rays");
+    // hits: the same dump by default (rays here) and with beams (a dump does
+    // not say which stage made it).
+    let size = ("256", "255");
+    let default_dump = run("hits", "default.hits", size, &[]).1;
+    assert!(default_dump == run("hits", "beam.hits", size, &["--primary", "beam"]).1);
 }
 
 #[test]

@@ -25,7 +25,7 @@ if [ -n "$balls6" ]; then
     link_balls6
     scenes="$scenes balls-6"
 fi
-seconds() { "$1" stats "$2" | sed -n 's/^  "build_seconds": \([0-9.e-]*\),*$/\1/p'; }
+seconds() { "$1" stats "$2" --primary beam | sed -n 's/^  "build_seconds": \([0-9.e-]*\),*$/\1/p'; }
 objects() { "$new" stats "$1" --primary rays --accel brute | sed -n 's/^  "objects": \([0-9]*\),*$/\1/p'; }
 echo "| scene | objects | old build s | new build s | old / new |"
 echo "|---|---:|---:|---:|---:|"

@@ -151,13 +151,13 @@ impl RenderSettings {
         )
     }
 
-    /// The sample grid of `scene`'s camera at these settings, once their
-    /// sizes pass [`RenderSettings::check`] (without a memory limit).
     /// Primary samples of the whole image (whatever region is rendered).
     pub fn image_samples(&self) -> u64 {
         u64::from(self.width) * u64::from(self.height) * u64::from(self.spp)
     }
 
+    /// The sample grid of `scene`'s camera at these settings, once their
+    /// sizes pass [`RenderSettings::check`] (without a memory limit).
     pub fn sample_grid(&self, scene: &Scene) -> Result<SampleGrid, RenderError> {
         self.check(&MemoryLimit::NONE)?;
         let camera = Camera::new(&scene.view, self.width, self.height)?;

@@ -187,6 +187,8 @@ impl<'s, const W: usize> WideBvh<'s, W> {
     /// Collapses `binary` into nodes of `W` children, tested by `simd`
     /// (resolved; the caller checks the processor has it).
     fn collapse(binary: SahBvh<'s>, simd: Simd) -> WideBvh<'s, W> {
+        // Every path's lanes divide the width (the aligned loads rely on it).
+        const { assert!(W.is_multiple_of(4)) };
         let (objects, binary_nodes, order, build) = binary.into_parts();
         let mut wide = WideBvh {
             objects,
