@@ -2,7 +2,9 @@
 //! produces each sample's first hit, which shading then consumes.
 //!
 //! Ray-by-ray methods answer it through [`RayByRay`], one
-//! [`Accelerator::intersect`] per sample, or one
+//! [`Accelerator::intersect`] per sample (the rays of a run of samples made
+//! before the first of them is traced, so that the square roots and
+//! divisions of their directions overlap: the same rays), or one
 //! [`Accelerator::intersect_block`] per block of samples for an accelerator
 //! with packets; the beam tracer
 //! (`crate::beam`) answers the same question for the whole tile at once.
@@ -41,6 +43,9 @@ pub trait PrimaryVisibility: Sync {
     );
 }
 
+/// Primary rays made together before they are traced one by one.
+const RAYS_AT_ONCE: usize = 16;
+
 /// Primary visibility one ray at a time through an accelerator.
 pub struct RayByRay<'a> {
     pub accel: &'a dyn Accelerator,
@@ -57,14 +62,31 @@ impl PrimaryVisibility for RayByRay<'_> {
     ) {
         let (bw, bh) = self.accel.block();
         if (bw, bh) == (1, 1) {
-            for (i, ((a, b), slot)) in tile.cells().zip(hits.iter_mut()).enumerate() {
-                let before = stats.primary;
-                *slot = self.accel.intersect(&grid.ray(a, b), &mut stats.primary);
-                if let Some(traces) = traces.as_deref_mut() {
-                    traces[i].cost = stats.primary.work_since(&before);
+            // The rays made a run at a time before any is traced, so that
+            // their independent square roots and divisions overlap.
+            let mut cells = tile.cells();
+            let mut rays = Vec::with_capacity(RAYS_AT_ONCE);
+            let mut i = 0;
+            loop {
+                rays.clear();
+                rays.extend(
+                    cells
+                        .by_ref()
+                        .take(RAYS_AT_ONCE)
+                        .map(|(a, b)| grid.ray(a, b)),
+                );
+                if rays.is_empty() {
+                    return;
+                }
+                for ray in &rays {
+                    let before = stats.primary;
+                    hits[i] = self.accel.intersect(ray, &mut stats.primary);
+                    if let Some(traces) = traces.as_deref_mut() {
+                        traces[i].cost = stats.primary.work_since(&before);
+                    }
+                    i += 1;
                 }
             }
-            return;
         }
         // Blocks of bw x bh samples (smaller at the tile's edges), each
         // sample's cost its share of its block's.
