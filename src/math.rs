@@ -56,6 +56,28 @@ impl Vec3 {
         self / self.length()
     }
 
+    /// [`Vec3::length`] without overflow or underflow in its squares: the
+    /// same when they are normal numbers, otherwise measured at the
+    /// vector's own scale (its largest component).
+    pub fn scaled_length(self) -> f64 {
+        let largest = self.abs().max_component();
+        if self.length_squared().is_normal() || largest == 0.0 || !largest.is_finite() {
+            self.length()
+        } else {
+            largest * (self / largest).length()
+        }
+    }
+
+    /// [`Vec3::normalize`] without overflow or underflow in the length's
+    /// squares (see [`Vec3::scaled_length`]): the same when they are normal.
+    pub fn scaled_normalize(self) -> Vec3 {
+        if self.length_squared().is_normal() {
+            self.normalize()
+        } else {
+            (self / self.abs().max_component()).normalize()
+        }
+    }
+
     pub fn mul_elem(self, o: Vec3) -> Vec3 {
         Vec3::new(self.x * o.x, self.y * o.y, self.z * o.z)
     }

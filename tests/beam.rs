@@ -13,7 +13,7 @@ use octobeam::math::Vec3;
 use octobeam::method::{Composed, Method, MethodName};
 use octobeam::random::SplitMix64;
 use octobeam::sampling::SampleGrid;
-use octobeam::scene::generate::{random_scene, Generator};
+use octobeam::scene::generate::{random_scene, random_scene_scaled, Generator};
 use octobeam::scene::{Camera, Scene, View};
 use octobeam::visibility::RayByRay;
 use proptest::prelude::*;
@@ -177,6 +177,35 @@ fn eye_on_split_planes_and_axis_aligned_views() {
             beam,
             &format!("eye {e} oblique"),
         );
+    }
+}
+
+/// Scenes at the extremes of the numbers a scene may hold: every position
+/// and size multiplied by 10^-140 to 10^140 (spheres' silhouettes square
+/// their distances, and their row spans multiply squares; polygons' areas
+/// square their sides). Beams and bvh-wide's rays stay exact, and every
+/// scale hits the same samples as scale 1.
+#[test]
+fn tiny_and_huge_scales() {
+    let (t, b) = defaults();
+    let samples_hit = |scene: &Scene| {
+        let brute = AccelSpec::Brute.build(&scene.objects);
+        let g = grid(&scene.view, &SMALL);
+        let mut counters = Default::default();
+        (0..SMALL.height)
+            .flat_map(|b| (0..SMALL.width).map(move |a| (a, b)))
+            .filter(|&(a, b)| brute.intersect(&g.ray(a, b), &mut counters).is_some())
+            .count()
+    };
+    let unscaled = samples_hit(&random_scene_scaled(5, 60, 1.0));
+    assert!(unscaled > 50, "{unscaled} samples hit");
+    for scale in [1e-140, 1e-100, 1e-85, 1e85, 1e100, 1e140] {
+        let scene = random_scene_scaled(5, 60, scale);
+        let what = format!("scale {scale:e}");
+        assert_beam_exact(&scene, &scene.view, &SMALL, t, b, &what);
+        let rays = Method::of(MethodName::rays(AccelKind::BvhWide)).build(&scene.objects);
+        assert_primary_exact(&scene, &grid(&scene.view, &SMALL), &rays, 16, &what);
+        assert_eq!(samples_hit(&scene), unscaled, "{what}");
     }
 }
 

@@ -271,7 +271,8 @@ enum Silhouette {
     /// None known: only the rectangle is tested.
     Unknown,
     /// The rays `d` from the eye with `(centre . d)^2 >= threshold |d|^2`,
-    /// `centre` taken from the eye: those within the grown radius; `span`,
+    /// `centre` the unit vector from the eye towards the sphere's centre:
+    /// those within the grown radius; `span`,
     /// the same for a radius grown further, for [`CameraView::row_spans`]
     /// (NaN: too small to cut rows by).
     Sphere {
@@ -321,20 +322,28 @@ impl Silhouette {
     ) -> Silhouette {
         match object {
             Primitive::Sphere(s) => {
-                let centre = s.centre - camera.eye;
-                let distance2 = centre.length_squared();
-                let radius = s.radius + margin + 1e-9 * distance2.sqrt();
-                // Far from the eye only: inside, every ray meets it.
-                if distance2 <= radius * radius * (1.0 + 1e-6) {
+                // Measured in the centre's distance from the eye, so that
+                // the silhouette's squares and the row quadratic's
+                // products of squares neither overflow nor underflow at
+                // any scale of the scene.
+                let offset = s.centre - camera.eye;
+                let largest = offset.abs().max_component();
+                if largest == 0.0 {
                     return Silhouette::Unknown;
                 }
-                let distance = distance2.sqrt();
-                let span_radius = radius + 1e-7 * distance;
+                let unit = offset * (1.0 / largest);
+                let distance = largest * unit.length();
+                let radius = (s.radius + margin + 1e-9 * distance) / distance;
+                // Far from the eye only: inside, every ray meets it.
+                if 1.0 <= radius * radius * (1.0 + 1e-6) {
+                    return Silhouette::Unknown;
+                }
+                let span_radius = radius + 1e-7;
                 Silhouette::Sphere {
-                    centre,
-                    threshold: distance2 - radius * radius - 1e-9 * distance2,
-                    span: if radius >= 1e-4 * distance {
-                        distance2 - span_radius * span_radius - 1e-9 * distance2
+                    centre: unit.normalize(),
+                    threshold: 1.0 - radius * radius - 1e-9,
+                    span: if radius >= 1e-4 {
+                        1.0 - span_radius * span_radius - 1e-9
                     } else {
                         f64::NAN
                     },

@@ -57,20 +57,32 @@ impl Polygon {
     ) -> Result<Polygon, PolygonDefect> {
         let newell = newell_normal(&vertices);
         let bounds = Aabb::from_points(vertices.iter().copied());
-        let scale = bounds.diagonal();
-        if vertices.len() < 3 || newell.length() <= 1e-12 * scale * scale || !newell.is_finite() {
+        // Lengths and areas measured at their own scales (so that tiny and
+        // huge polygons are judged as unit ones are), an area negligible
+        // against the box's diagonal squared unless `area / scale > 1e-12
+        // scale` (false for a point, `scale` 0).
+        let scale = if bounds.is_empty() {
+            0.0
+        } else {
+            bounds.extent().scaled_length()
+        };
+        let substantial = |area: Vec3| area.scaled_length() / scale > 1e-12 * scale;
+        if vertices.len() < 3 || !substantial(newell) || !newell.is_finite() {
             // Off the line from the first vertex to the farthest one?
             let first = vertices.first().copied().unwrap_or(Vec3::ZERO);
             let far = vertices
                 .iter()
                 .map(|&v| v - first)
-                .fold(
-                    Vec3::ZERO,
-                    |a, d| if d.length() > a.length() { d } else { a },
-                );
+                .fold(Vec3::ZERO, |a, d| {
+                    if d.scaled_length() > a.scaled_length() {
+                        d
+                    } else {
+                        a
+                    }
+                });
             let spans_a_plane = vertices
                 .iter()
-                .any(|&v| (v - first).cross(far).length() > 1e-12 * scale * scale);
+                .any(|&v| substantial((v - first).cross(far)));
             return Err(
                 if vertices.len() >= 4 && spans_a_plane && newell.is_finite() {
                     PolygonDefect::SelfIntersecting
@@ -79,7 +91,9 @@ impl Polygon {
                 },
             );
         }
-        let normal = newell.normalize();
+        // Newell's vector is the area's: its squares overflow for
+        // coordinates above about 1e77 and underflow below about 1e-77.
+        let normal = newell.scaled_normalize();
         let drop = normal.dominant_axis();
         let (u_axis, v_axis) = ((drop + 1) % 3, (drop + 2) % 3);
         let projected: Vec<(f64, f64)> = vertices.iter().map(|v| (v[u_axis], v[v_axis])).collect();

@@ -99,9 +99,25 @@ impl Generator {
 /// random triangle may be degenerate and is then skipped. The same seed
 /// gives the same scene.
 pub fn random_scene(seed: u64, n: usize) -> Scene {
+    random_scene_scaled(seed, n, 1.0)
+}
+
+/// [`random_scene`] with every position and size (the camera's, the
+/// light's and the objects') multiplied by `scale`, for tests at the
+/// extremes of the numbers a scene may hold; the same text at scale 1.
+pub fn random_scene_scaled(seed: u64, n: usize, scale: f64) -> Scene {
     let mut rng = SplitMix64(seed);
-    let mut text = format!("{RANDOM_SCENE_VIEW}\nl 5 -5 10\n");
-    let p = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
+    let mut text = format!(
+        "v from 0 {} {} at 0 0 0 up 0 0 1 angle 45 hither {scale} resolution 16 16\nl {} {} {}\n",
+        -10.0 * scale,
+        3.0 * scale,
+        5.0 * scale,
+        -5.0 * scale,
+        10.0 * scale
+    );
+    let p = |v: Vec3| format!("{} {} {}", v.x * scale, v.y * scale, v.z * scale);
+    // Patch normals are directions: not scaled.
+    let normal = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
     let mut previous = String::new();
     for i in 0..n {
         if i % 9 == 8 {
@@ -114,7 +130,7 @@ pub fn random_scene(seed: u64, n: usize) -> Scene {
         }
         let size = rng.range(0.05, 1.0);
         let object = match i % 6 {
-            0 => format!("s {} {size}\n", p(c)),
+            0 => format!("s {} {}\n", p(c), size * scale),
             1 => {
                 // Concave when the third vertex folds inwards.
                 let (a, b) = (rng.direction() * size, rng.direction() * size);
@@ -137,24 +153,27 @@ pub fn random_scene(seed: u64, n: usize) -> Scene {
                 format!(
                     "pp 3\n{} {}\n{} {}\n{} {}\n",
                     p(c),
-                    p(n),
+                    normal(n),
                     p(c + a),
-                    p(n),
+                    normal(n),
                     p(c + b),
-                    p(n)
+                    normal(n)
                 )
             }
             4 => format!(
                 "c {} {} {} {}\n",
                 p(c),
-                size * 0.5,
+                size * 0.5 * scale,
                 p(c + rng.direction() * size * 2.0),
-                size * rng.unit() * 0.5
+                size * rng.unit() * 0.5 * scale
             ),
             _ => {
                 let (x, y, z) = (c.x, c.y, (c.z * 2.0).round() / 2.0);
                 let (x1, y1) = (x + size, y + size);
-                format!("p 4\n{x} {y} {z}\n{x1} {y} {z}\n{x1} {y1} {z}\n{x} {y1} {z}\n")
+                let corners = [(x, y), (x1, y), (x1, y1), (x, y1)];
+                corners.iter().fold("p 4\n".to_string(), |text, &(u, v)| {
+                    text + &p(Vec3::new(u, v, z)) + "\n"
+                })
             }
         };
         text += &object;
