@@ -48,16 +48,17 @@ impl Camera {
         if !(view.angle_degrees > 0.0 && view.angle_degrees < 180.0) {
             return Err(CameraError::BadAngle(view.angle_degrees));
         }
+        // Lengths at their own scales: `from` and `at` may be 1e-300 apart.
         let view_dir = view.at - view.from;
-        if view_dir.length() == 0.0 {
+        if view_dir.scaled_length() == 0.0 {
             return Err(CameraError::FromEqualsAt);
         }
-        let forward = view_dir.normalize();
+        let forward = view_dir.scaled_normalize();
         let side = forward.cross(view.up);
-        if side.length() <= 1e-12 * view.up.length() || !side.is_finite() {
+        if side.scaled_length() <= 1e-12 * view.up.scaled_length() || !side.is_finite() {
             return Err(CameraError::UpParallel);
         }
-        let right = side.normalize();
+        let right = side.scaled_normalize();
         let up = right.cross(forward);
         let span = 2.0 * (view.angle_degrees.to_radians() / 2.0).tan();
         let gaps = if height > 1 {
@@ -148,6 +149,24 @@ mod tests {
 
     fn close(a: Vec3, b: Vec3) -> bool {
         (a - b).length() < 1e-12
+    }
+
+    /// `from` and `at` 1e-300 apart, `up` of length 1e-300 or 1e300: the
+    /// same axes as at unit scale.
+    #[test]
+    fn any_scale_of_view_and_up() {
+        let unit = Camera::from_view(&view(3, 3)).unwrap();
+        for (apart, up) in [(1e-300, 1e-300), (1e-300, 1e300), (1e300, 1e-300)] {
+            let mut v = view(3, 3);
+            v.at = Vec3::new(0.0, apart, 0.0);
+            v.up = Vec3::new(0.0, 0.0, up);
+            let c = Camera::from_view(&v).unwrap();
+            assert!(close(c.forward, unit.forward), "{apart} {up}");
+            assert!(
+                close(c.right, unit.right) && close(c.up, unit.up),
+                "{apart} {up}"
+            );
+        }
     }
 
     #[test]
