@@ -538,9 +538,8 @@ struct RenderArgs {
     /// Longest chain of rays, primary ray included.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DEPTH as i64))]
     max_depth: u32,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_THREADS as i64))]
-    threads: Option<u32>,
+    #[command(flatten)]
+    threads: ThreadArgs,
     /// Screen tile side in pixels [default: 64, halved until a tile holds
     /// at most 65,536 samples: 64 up to 16 spp]
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_TILE as i64))]
@@ -561,6 +560,14 @@ struct RenderArgs {
     scene_args: SceneArgs,
 }
 
+/// How many threads work.
+#[derive(Args)]
+struct ThreadArgs {
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_THREADS as i64))]
+    threads: Option<u32>,
+}
+
 #[derive(Args)]
 struct HitsArgs {
     /// NFF scene file, a generated scene (NAME or NAME:SEED) or an SPD name
@@ -578,6 +585,8 @@ struct HitsArgs {
     /// Print only the number of rays that hit.
     #[arg(long)]
     summary: bool,
+    #[command(flatten)]
+    threads: ThreadArgs,
     #[command(flatten)]
     memory: MemoryArgs,
     #[command(flatten)]
@@ -914,7 +923,7 @@ fn run_render(args: RenderArgs) -> CliResult {
         );
         return Ok(());
     }
-    let pool = thread_pool(args.threads)?;
+    let pool = thread_pool(args.threads.threads)?;
     let (output, build_seconds, structure) = pool
         .install(|| -> Result<_, Box<dyn Error + Send + Sync>> {
             let start = Instant::now();
@@ -1079,9 +1088,11 @@ fn run_hits(args: HitsArgs) -> CliResult {
     let grid = settings.sample_grid(&scene)?;
     let method = args
         .method
-        .method(settings.image_samples(), scene.objects.len())?
-        .build(&scene.objects);
-    let hits = octobeam::hits::region_hits(&grid, &method, &region);
+        .method(settings.image_samples(), scene.objects.len())?;
+    let hits = thread_pool(args.threads.threads)?.install(|| {
+        let method = method.build(&scene.objects);
+        octobeam::hits::region_hits(&grid, &method, &region)
+    });
     if args.summary {
         print_line(&hits.iter().filter(|h| h.is_some()).count().to_string())?;
     }

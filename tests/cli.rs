@@ -436,6 +436,27 @@ fn hits_dump_and_summary() {
     succeeded(&out, "hits --summary");
     assert_eq!(stdout(&out).trim(), hits.to_string());
 
+    // The same dump on one thread and on three; no threads is refused.
+    for threads in ["1", "3"] {
+        let again = dir.join(format!("teapot-{threads}.hits"));
+        let out = octobeam(&[
+            "hits",
+            "scenes/teapot-6.nff",
+            "-o",
+            s(&again),
+            "--width",
+            "48",
+            "--height",
+            "36",
+            "--threads",
+            threads,
+        ]);
+        succeeded(&out, "hits --threads");
+        assert!(std::fs::read(&again).unwrap() == bytes, "{threads} threads");
+    }
+    let out = octobeam(&["hits", "scenes/teapot-6.nff", "--summary", "--threads", "0"]);
+    failed(&out, "hits --threads 0");
+
     // Both at once, at the scene's own resolution on a scene with cones.
     let dump = dir.join("rings.hits");
     let out = octobeam(&[
