@@ -515,7 +515,19 @@ impl<const W: usize> WideBvh<'_, W> {
                     // Two or more children entered: nearest first (ties in
                     // lane order), or in lane order for a query that does
                     // not gain from it; all but the first pushed, farthest
-                    // first.
+                    // first. Two, the commonest, without the sort.
+                    if entered & (entered - 1) == 0 {
+                        let other = entered.trailing_zeros() as usize;
+                        let (near, far) = if Q::NEAREST_FIRST && enter.0[other] < enter.0[lane] {
+                            (other, lane)
+                        } else {
+                            (lane, other)
+                        };
+                        stack[top].write((node.slots[far], enter.0[far]));
+                        top += 1;
+                        current = node.slots[near];
+                        continue;
+                    }
                     let mut hit = [(node.slots[lane], enter.0[lane]); W];
                     let mut n = 1;
                     while entered != 0 {
