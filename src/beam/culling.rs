@@ -331,11 +331,13 @@ impl Silhouette {
                 if largest == 0.0 {
                     return Silhouette::Unknown;
                 }
-                let unit = offset * (1.0 / largest);
+                let unit = offset / largest;
                 let distance = largest * unit.length();
                 let radius = (s.radius + margin + 1e-9 * distance) / distance;
-                // Far from the eye only: inside, every ray meets it.
-                if 1.0 <= radius * radius * (1.0 + 1e-6) {
+                // Far from the eye only: inside, every ray meets it (and a
+                // radius beyond measure, from a distance of subnormal size,
+                // gives no silhouette either).
+                if radius.is_nan() || 1.0 <= radius * radius * (1.0 + 1e-6) {
                     return Silhouette::Unknown;
                 }
                 let span_radius = radius + 1e-7;
@@ -1032,6 +1034,23 @@ mod tests {
             }
         }
         inside
+    }
+
+    /// A sphere enclosing the eye, its centre a subnormal distance away
+    /// (whose reciprocal overflows): never culled.
+    #[test]
+    fn sphere_a_subnormal_distance_from_the_eye_is_never_culled() {
+        let centre = Vec3::new(1e-310, 0.0, 0.0);
+        let objects = vec![Primitive::Sphere(Sphere::new(centre, 100.0))];
+        let mut rng = SplitMix64(1);
+        let at = Vec3::new(0.0, 0.0, -1.0);
+        let (camera, culling) = view_of(&objects, Vec3::ZERO, at, &mut rng).expect("a camera");
+        for b in 0..32 {
+            for a in 0..32 {
+                let p = camera.lattice_point(a as f64 + 0.5, b as f64 + 0.5, 1);
+                assert_ne!(culling.coverage(0, p), Coverage::Outside, "{p:?}");
+            }
+        }
     }
 
     /// At the very edge of where a polygon's coverage is `Inside` (found by

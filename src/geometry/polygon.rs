@@ -60,13 +60,13 @@ impl Polygon {
         // Lengths and areas measured at their own scales (so that tiny and
         // huge polygons are judged as unit ones are), an area negligible
         // against the box's diagonal squared unless `area / scale > 1e-12
-        // scale` (false for a point, `scale` 0).
+        // scale`.
         let scale = if bounds.is_empty() {
             0.0
         } else {
             bounds.extent().scaled_length()
         };
-        let substantial = |area: Vec3| area.scaled_length() / scale > 1e-12 * scale;
+        let substantial = |area: Vec3| scale > 0.0 && area.scaled_length() / scale > 1e-12 * scale;
         if vertices.len() < 3 || !substantial(newell) || !newell.is_finite() {
             // Off the line from the first vertex to the farthest one?
             let first = vertices.first().copied().unwrap_or(Vec3::ZERO);
@@ -99,10 +99,10 @@ impl Polygon {
         let projected: Vec<(f64, f64)> = vertices.iter().map(|v| (v[u_axis], v[v_axis])).collect();
         let vertex_normals = match vertex_normals {
             Some(ns) => {
-                if ns.iter().any(|n| n.length() == 0.0) {
+                if ns.iter().any(|n| n.scaled_length() == 0.0) {
                     return Err(PolygonDefect::ZeroVertexNormal);
                 }
-                Some(ns.into_iter().map(Vec3::normalize).collect())
+                Some(ns.into_iter().map(Vec3::scaled_normalize).collect())
             }
             None => None,
         };
