@@ -327,12 +327,7 @@ impl Silhouette {
                 // products of squares neither overflow nor underflow at
                 // any scale of the scene.
                 let offset = s.centre - camera.eye;
-                let largest = offset.abs().max_component();
-                if largest == 0.0 {
-                    return Silhouette::Unknown;
-                }
-                let unit = offset / largest;
-                let distance = largest * unit.length();
+                let distance = offset.scaled_length();
                 let radius = (s.radius + margin + 1e-9 * distance) / distance;
                 // Far from the eye only: inside, every ray meets it (and a
                 // radius beyond measure, from a distance of subnormal size,
@@ -342,7 +337,7 @@ impl Silhouette {
                 }
                 let span_radius = radius + 1e-7;
                 Silhouette::Sphere {
-                    centre: unit.normalize(),
+                    centre: offset.scaled_normalize(),
                     threshold: 1.0 - radius * radius - 1e-9,
                     span: if radius >= 1e-4 {
                         1.0 - span_radius * span_radius - 1e-9

@@ -107,15 +107,14 @@ pub fn random_scene(seed: u64, n: usize) -> Scene {
 /// extremes of the numbers a scene may hold; the same text at scale 1.
 pub fn random_scene_scaled(seed: u64, n: usize, scale: f64) -> Scene {
     let mut rng = SplitMix64(seed);
-    let mut text = format!(
-        "v from 0 {} {} at 0 0 0 up 0 0 1 angle 45 hither {scale} resolution 16 16\nl {} {} {}\n",
-        -10.0 * scale,
-        3.0 * scale,
-        5.0 * scale,
-        -5.0 * scale,
-        10.0 * scale
-    );
     let p = |v: Vec3| format!("{} {} {}", v.x * scale, v.y * scale, v.z * scale);
+    // RANDOM_SCENE_VIEW's camera, scaled (a test checks they agree).
+    let mut text = format!(
+        "v from {} at {} up 0 0 1 angle 45 hither {scale} resolution 16 16\nl {}\n",
+        p(Vec3::new(0.0, -10.0, 3.0)),
+        p(Vec3::ZERO),
+        p(Vec3::new(5.0, -5.0, 10.0))
+    );
     // Patch normals are directions: not scaled.
     let normal = |v: Vec3| format!("{} {} {}", v.x, v.y, v.z);
     let mut previous = String::new();
@@ -424,6 +423,15 @@ fn paper_cluster(rng: &mut SplitMix64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The random scenes' camera is [`RANDOM_SCENE_VIEW`]'s, at scale 1.
+    #[test]
+    fn random_scenes_have_the_random_scene_view() {
+        let view = format!("{RANDOM_SCENE_VIEW}\nl 5 -5 10\n");
+        let expected = nff::parse(view.as_bytes(), "<view>", &ParseOptions::default()).unwrap();
+        let scene = random_scene(3, 0);
+        assert_eq!((scene.view, scene.lights), (expected.view, expected.lights));
+    }
 
     #[test]
     fn same_seed_same_bytes_other_seed_other_bytes() {
