@@ -331,7 +331,9 @@ pub struct Measurement {
     pub beam_phases: Option<[(&'static str, f64); 4]>,
     /// Seconds answering shadow rays, and finding the first hits of
     /// reflected and refracted rays, in the phase-timing run (renders only:
-    /// timing each ray slows that run, so the repeats are not timed so).
+    /// the clock read around each reflected or refracted ray, and each
+    /// batch of shadow rays, slows that run, so the repeats are not timed
+    /// so).
     pub shadow_seconds: Option<f64>,
     pub secondary_seconds: Option<f64>,
     /// The method's structure report.

@@ -204,7 +204,9 @@ impl<'a> Shadows<'a> {
     /// each segment's work; counts the rays and the work. The answers, the
     /// counts of rays and blocked ones, and (for every stage but `beam`)
     /// every counter are those of asking [`Shadows::occluded`] segment by
-    /// segment in batch order.
+    /// segment in batch order. The phase timer times the batch as a whole
+    /// (two clock reads per segment would cost about as much as a shadow
+    /// ray through a BVH).
     #[allow(clippy::too_many_arguments)]
     pub fn answer(
         &mut self,
@@ -216,41 +218,44 @@ impl<'a> Shadows<'a> {
         batch: &mut ShadowBatch,
         stats: &mut TraceStats,
     ) {
+        let start = stats.time_phases.then(Instant::now);
         let n = batch.segments.len();
         batch.blocked.clear();
         batch.blocked.resize(n, false);
         batch.work.clear();
         batch.work.resize(n, 0);
-        let Some(beams) = self.beams.filter(|_| self.kind == ShadowKind::Beam) else {
-            for i in 0..n {
-                self.answer_one(accel, objects, light, depth, batch, i, stats);
+        match self.beams.filter(|_| self.kind == ShadowKind::Beam) {
+            None => {
+                for i in 0..n {
+                    self.answer_one(accel, objects, light, depth, batch, i, stats);
+                }
             }
-            return;
-        };
-        let start = stats.time_phases.then(Instant::now);
-        batch.handed.clear();
-        let tally = beams.answer(
-            objects,
-            position,
-            &batch.segments,
-            &mut batch.blocked,
-            &mut batch.work,
-            &mut batch.handed,
-            &mut self.scratch,
-            &mut stats.shadow,
-        );
-        stats.shadow_beams += tally.beams;
-        stats.shadow_handed_over += tally.handed_over;
-        stats.shadow.rays += (n - batch.handed.len()) as u64;
-        stats.shadow_blocked += batch.blocked.iter().filter(|&&b| b).count() as u64;
+            Some(beams) => {
+                batch.handed.clear();
+                let tally = beams.answer(
+                    objects,
+                    position,
+                    &batch.segments,
+                    &mut batch.blocked,
+                    &mut batch.work,
+                    &mut batch.handed,
+                    &mut self.scratch,
+                    &mut stats.shadow,
+                );
+                stats.shadow_beams += tally.beams;
+                stats.shadow_handed_over += tally.handed_over;
+                stats.shadow.rays += (n - batch.handed.len()) as u64;
+                stats.shadow_blocked += batch.blocked.iter().filter(|&&b| b).count() as u64;
+                let handed = std::mem::take(&mut batch.handed);
+                for &i in &handed {
+                    self.answer_one(accel, objects, light, depth, batch, i as usize, stats);
+                }
+                batch.handed = handed;
+            }
+        }
         if let Some(start) = start {
             stats.shadow_nanos += start.elapsed().as_nanos() as u64;
         }
-        let handed = std::mem::take(&mut batch.handed);
-        for &i in &handed {
-            self.answer_one(accel, objects, light, depth, batch, i as usize, stats);
-        }
-        batch.handed = handed;
     }
 
     /// Answers segment `i` of `batch` by [`Shadows::occluded`], with its work.
@@ -272,7 +277,9 @@ impl<'a> Shadows<'a> {
     }
 
     /// Whether `segment`, from a point of a ray of depth `depth` (from 1)
-    /// toward light `light`, is blocked; counts the ray and its work.
+    /// toward light `light`, is blocked; counts the ray and its work. Not
+    /// timed: [`Shadows::answer`] times its batches, depth-first shading
+    /// each call.
     pub fn occluded(
         &mut self,
         accel: &dyn Accelerator,
@@ -282,7 +289,6 @@ impl<'a> Shadows<'a> {
         depth: u32,
         stats: &mut TraceStats,
     ) -> bool {
-        let start = stats.time_phases.then(Instant::now);
         stats.shadow.rays += 1;
         let blocked = match self.kind {
             ShadowKind::Rays | ShadowKind::Beam => accel.occluded(segment, &mut stats.shadow),
@@ -313,9 +319,6 @@ impl<'a> Shadows<'a> {
             }
         };
         stats.shadow_blocked += blocked as u64;
-        if let Some(start) = start {
-            stats.shadow_nanos += start.elapsed().as_nanos() as u64;
-        }
         blocked
     }
 }

@@ -217,7 +217,12 @@ impl<'a> Whitted<'a> {
                 continue;
             };
             let (objects, segment) = (&self.scene.objects, &to_light.segment);
-            if !shadows.occluded(self.accel, objects, segment, index, depth, stats) {
+            let start = stats.time_phases.then(Instant::now);
+            let blocked = shadows.occluded(self.accel, objects, segment, index, depth, stats);
+            if let Some(start) = start {
+                stats.shadow_nanos += start.elapsed().as_nanos() as u64;
+            }
+            if !blocked {
                 self.add_light(&mut colour, &surface, light, &to_light);
             }
         }

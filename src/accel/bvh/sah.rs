@@ -45,9 +45,6 @@ const DEPTH_LIMIT: usize = 48;
 /// Capacity of the traversal stack: above `DEPTH_LIMIT` plus the 32 median
 /// levels that at most `u32::MAX` objects need.
 const STACK_SIZE: usize = 96;
-/// The smaller stack of trees shallower than this, which most are; a
-/// smaller array is cheaper to set up for every ray.
-const SHALLOW_STACK_SIZE: usize = 32;
 /// Nodes with at least this many objects build their subtrees in parallel.
 const PARALLEL_MIN_OBJECTS: usize = 4096;
 
@@ -465,23 +462,6 @@ impl Traversal for SahBvh<'_> {
     }
 
     fn traverse<Q: ObjectQuery>(&self, ray: &Ray, query: &mut Q, counters: &mut RayCounters) {
-        if self.depth < SHALLOW_STACK_SIZE {
-            self.traverse_with_stack::<SHALLOW_STACK_SIZE, Q>(ray, query, counters);
-        } else {
-            self.traverse_with_stack::<STACK_SIZE, Q>(ray, query, counters);
-        }
-    }
-}
-
-impl SahBvh<'_> {
-    /// The traversal with a stack of `N` entries, more than the tree's depth.
-    #[inline(always)]
-    fn traverse_with_stack<const N: usize, Q: ObjectQuery>(
-        &self,
-        ray: &Ray,
-        query: &mut Q,
-        counters: &mut RayCounters,
-    ) {
         let Some(root) = self.nodes.first() else {
             return;
         };
@@ -491,8 +471,10 @@ impl SahBvh<'_> {
         if test.entry(&root.bounds, cull).is_none() {
             return;
         }
-        // Farther children still to visit, with their entry distances.
-        let mut stack = [(0usize, 0.0f64); N];
+        // Farther children still to visit, with their entry distances: at
+        // most one per level. Left uninitialised (a fresh array would be
+        // cleared for every ray); only `stack[..top]` is ever read.
+        let mut stack = [const { std::mem::MaybeUninit::<(usize, f64)>::uninit() }; STACK_SIZE];
         let mut top = 0;
         let mut current = 0;
         loop {
@@ -514,7 +496,7 @@ impl SahBvh<'_> {
                 match (near_l, near_r) {
                     (Some(el), Some(er)) => {
                         let (near, far, far_entry) = if er < el { (r, l, el) } else { (l, r, er) };
-                        stack[top] = (far, far_entry);
+                        stack[top].write((far, far_entry));
                         top += 1;
                         current = near;
                         continue;
@@ -536,7 +518,8 @@ impl SahBvh<'_> {
                     return;
                 }
                 top -= 1;
-                let (index, entry) = stack[top];
+                // SAFETY: every entry below `top` was written before.
+                let (index, entry) = unsafe { stack[top].assume_init() };
                 if entry <= cull {
                     current = index;
                     break;
