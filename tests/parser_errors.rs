@@ -492,6 +492,23 @@ fn zero_radius_sphere() {
 }
 
 #[test]
+fn spheres_too_small_for_their_quadratic() {
+    // The square of the radius must stay a normal number.
+    let message = "expected a non-degenerate sphere, found a radius of magnitude below 1e-150";
+    assert_eq!(octobeam::scene::nff::MIN_SPHERE_RADIUS, 1e-150);
+    for radius in ["1e-151", "-9.99e-151", "1e-200", "4e-324"] {
+        assert_error(&format!("{CAMERA}s 0 0 0 {radius}\n"), 2, 1, &[message]);
+    }
+    for radius in ["1e-150", "-1e-150", "1e-100"] {
+        let text = format!("{CAMERA}s 0 0 0 {radius}\n");
+        assert!(
+            parse_with(text.as_bytes(), false).is_ok(),
+            "radius {radius}"
+        );
+    }
+}
+
+#[test]
 fn zero_area_polygon() {
     // Collinear vertices.
     let kind = assert_error(

@@ -263,14 +263,47 @@ fn objects_at_the_largest_magnitude_are_handled_exactly() {
         "s 0 0 0 1\ns 1e150 0 0 1e149\np 3\n-1e150 -1e150 -5\n1e150 -1e150 -5\n0 1e150 -5\n",
     );
     assert_ne!(every_method_agrees(&far), "0");
-    // And at the other end of the range: spheres 1e-300 across (a camera or
-    // a polygon that small is refused: lengths and areas underflow).
-    let tiny = scene(
-        &dir,
-        "tiny.nff",
-        "s 0 0 0 1e-300\ns 1e-300 0 0 5e-301\ns 0 0 1e-300 1e-300\n",
+}
+
+#[test]
+fn objects_at_the_smallest_sizes_are_handled_exactly_and_smaller_ones_refused() {
+    let dir = scratch("tiny");
+    // A quadrilateral and a cylinder, camera and all scaled by `scale`,
+    // and `sphere` (NFF).
+    let scaled = |name: &str, scale: &str, sphere: &str| {
+        let path = dir.join(name);
+        let text = format!(
+            "v from 0 -8{scale} 2{scale} at 0 0 0 up 0 0 1 angle 40 hither 1{scale} resolution 32 24\n\
+             l 4{scale} -4{scale} 6{scale}\nf 1 1 1 0.7 0.3 10 0 1\n\
+             p 4\n-3{scale} -1{scale} -1{scale}\n3{scale} -1{scale} -1{scale}\n\
+             3{scale} 3{scale} -1{scale}\n-2{scale} 3{scale} -1{scale}\n\
+             c\n-2{scale} 0 -1{scale} 0.5{scale}\n-2{scale} 0 1{scale} 0.5{scale}\n{sphere}"
+        );
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let unscaled = every_method_agrees(&scaled("unit.nff", "", ""));
+    assert_ne!(unscaled, "0");
+    // Polygons and cones keep their hits down to about 1e-161.
+    let small = scaled("small.nff", "e-160", "");
+    assert_eq!(every_method_agrees(&small), unscaled);
+    // Smaller ones are refused, naming the line and the defect.
+    let out = octobeam(&["hits", s(&scaled("polygon.nff", "e-165", "")), "--summary"]);
+    fails_saying(
+        &out,
+        "polygon.nff:4:1: expected a non-degenerate polygon",
+        "a polygon 1e-165 across",
     );
-    every_method_agrees(&tiny);
+    // A sphere of radius below 1e-150 would be hit where it is not (the
+    // square of its radius underflows in the quadratic): refused.
+    let sphere = scaled("sphere.nff", "e-140", "s 1e-140 0 0 1e-151\n");
+    fails_saying(
+        &octobeam(&["hits", s(&sphere), "--summary"]),
+        "sphere.nff:12:1: expected a non-degenerate sphere, found a radius of magnitude below 1e-150",
+        "a sphere of radius 1e-151",
+    );
+    let sphere = scaled("sphere.nff", "e-140", "s 1e-140 0 0 1e-150\n");
+    every_method_agrees(&sphere);
 }
 
 /// The number of pixel centres of `scene` that hit, by `hits --summary`
@@ -287,7 +320,13 @@ fn hits_summary(scene: &Path, method: &[&str]) -> String {
 /// `scene` as brute force; returns that number.
 fn every_method_agrees(scene: &Path) -> String {
     let brute = hits_summary(scene, &["--primary", "rays", "--accel", "brute"]);
-    let mut accels = vec!["octree-links", "octree-revelles", "grid", "bvh-sah"];
+    let mut accels = vec![
+        "octree-links",
+        "octree-revelles",
+        "grid",
+        "bvh-sah",
+        "bvh-wide",
+    ];
     if cfg!(feature = "embree") {
         accels.push("embree");
     }

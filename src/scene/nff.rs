@@ -37,6 +37,11 @@ pub const MAX_RESOLUTION: u64 = crate::limits::MAX_SIDE as u64;
 /// scale, and small enough that squares and products of coordinates (the
 /// scene's diagonal, a sphere's quadratic) stay finite.
 pub const MAX_MAGNITUDE: f64 = 1e150;
+/// Smallest magnitude of a sphere's radius: its square, in the intersection
+/// test's quadratic, stays a normal number. Below it the quadratic loses
+/// its precision and every method, brute force included, would hit such a
+/// sphere where it is not (the message in [`parse`] names this value).
+pub const MIN_SPHERE_RADIUS: f64 = 1e-150;
 /// The longest part of a token an error message shows.
 const SHOWN_TOKEN: usize = 40;
 
@@ -432,6 +437,8 @@ pub fn parse(bytes: &[u8], file: &str, options: &ParseOptions) -> Result<Scene> 
                 let radius = p.number("sphere radius")?;
                 let shape = if radius == 0.0 {
                     Err("zero radius")
+                } else if radius.abs() < MIN_SPHERE_RADIUS {
+                    Err("a radius of magnitude below 1e-150")
                 } else {
                     Ok(Primitive::Sphere(Sphere::new(centre, radius)))
                 };
