@@ -380,7 +380,7 @@ pub fn render(
                         settings,
                         &grid,
                         (&t.tile, &t.hits),
-                        in_region,
+                        Some(&region),
                         None,
                         scratch,
                     );
@@ -420,7 +420,8 @@ pub fn render(
 /// `settings.shading`'s order, with one shadow stage state for the tile: a
 /// tile cut by a region is shaded whole all the same, so that the shadow
 /// cache sees the samples it sees in the whole render. Returns the colours
-/// of the samples `keep` accepts, in order, and their shading counters;
+/// of the samples in the pixels of `keep` (every sample for `None`), in
+/// order, and their shading counters;
 /// with `costs`, writes each sample's shadow work (intersection tests plus
 /// traversal steps of its shadow rays, at every depth; for segments a
 /// shadow beam answers, the tests on them) into its trace; the wavefront
@@ -432,7 +433,7 @@ fn shade_tile<'s>(
     settings: &RenderSettings,
     grid: &SampleGrid,
     (tile, hits): (&Tile, &[Option<Hit>]),
-    keep: impl Fn(&(u32, u32)) -> bool,
+    keep: Option<&Region>,
     mut costs: Option<&mut [SampleTrace]>,
     scratch: &mut TileScratch<'s>,
 ) -> (Vec<Vec3>, TraceStats) {
@@ -465,12 +466,16 @@ fn shade_tile<'s>(
     };
     scratch.beams = shadows.into_scratch();
     // The counters are the whole tile's; the colours the region's.
-    let kept = tile
-        .cells()
-        .zip(colours)
-        .filter(|(cell, _)| keep(cell))
-        .map(|(_, colour)| colour)
-        .collect();
+    let k = grid.k;
+    let kept = match keep {
+        Some(region) if !region.holds(tile, k) => tile
+            .cells()
+            .zip(colours)
+            .filter(|&((a, b), _)| region.contains(a / k, b / k))
+            .map(|(_, colour)| colour)
+            .collect(),
+        _ => colours,
+    };
     (kept, stats)
 }
 
@@ -497,14 +502,7 @@ fn charge_shadow_work(
             let costs = Some(t.traces.as_mut_slice());
             let tile = (&t.tile, t.hits.as_slice());
             shade_tile(
-                shader,
-                structures,
-                settings,
-                grid,
-                tile,
-                |_| true,
-                costs,
-                scratch,
+                shader, structures, settings, grid, tile, None, costs, scratch,
             )
             .1
         })

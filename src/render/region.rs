@@ -153,13 +153,22 @@ impl Region {
     /// Whether `tile` (in lattice cells, `k` per pixel side) holds a pixel
     /// of the region.
     pub fn meets(&self, tile: &Tile, k: u32) -> bool {
-        let pixels = Region {
+        self.intersection(&Region::pixels_of(tile, k)).is_some()
+    }
+
+    /// Whether every pixel of `tile` is in the region.
+    pub fn holds(&self, tile: &Tile, k: u32) -> bool {
+        self.intersection(&Region::pixels_of(tile, k)) == Some(Region::pixels_of(tile, k))
+    }
+
+    /// The pixels `tile`'s cells lie in.
+    fn pixels_of(tile: &Tile, k: u32) -> Region {
+        Region {
             x0: tile.a0 / k,
             y0: tile.b0 / k,
             x1: tile.a1.div_ceil(k),
             y1: tile.b1.div_ceil(k),
-        };
-        self.intersection(&pixels).is_some()
+        }
     }
 
     /// Whether the region holds `tile`'s first pixel, and so its counters.
