@@ -492,18 +492,28 @@ fn zero_radius_sphere() {
 }
 
 #[test]
-fn spheres_too_small_for_their_quadratic() {
+fn spheres_and_cones_too_small_for_their_quadratic() {
     // The square of the radius must stay a normal number.
-    let message = "expected a non-degenerate sphere, found a radius of magnitude below 1e-150";
-    assert_eq!(octobeam::scene::nff::MIN_SPHERE_RADIUS, 1e-150);
+    assert_eq!(octobeam::scene::nff::MIN_RADIUS, 1e-150);
+    let sphere = "expected a non-degenerate sphere, found a radius of magnitude below 1e-150";
     for radius in ["1e-151", "-9.99e-151", "1e-200", "4e-324"] {
-        assert_error(&format!("{CAMERA}s 0 0 0 {radius}\n"), 2, 1, &[message]);
+        assert_error(&format!("{CAMERA}s 0 0 0 {radius}\n"), 2, 1, &[sphere]);
+    }
+    let cone = "expected a non-degenerate cone, found radii of magnitude below 1e-150";
+    for (base, apex) in [("1e-151", "0"), ("0", "-1e-151"), ("1e-200", "1e-160")] {
+        let text = format!("{CAMERA}c\n0 0 0 {base}\n0 0 1 {apex}\n");
+        assert_error(&text, 2, 1, &[cone]);
     }
     for radius in ["1e-150", "-1e-150", "1e-100"] {
         let text = format!("{CAMERA}s 0 0 0 {radius}\n");
         assert!(
             parse_with(text.as_bytes(), false).is_ok(),
             "radius {radius}"
+        );
+        let text = format!("{CAMERA}c\n0 0 0 {radius}\n0 0 1 0\n");
+        assert!(
+            parse_with(text.as_bytes(), false).is_ok(),
+            "cone radius {radius}"
         );
     }
 }

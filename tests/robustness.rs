@@ -268,25 +268,48 @@ fn objects_at_the_largest_magnitude_are_handled_exactly() {
 #[test]
 fn objects_at_the_smallest_sizes_are_handled_exactly_and_smaller_ones_refused() {
     let dir = scratch("tiny");
-    // A quadrilateral and a cylinder, camera and all scaled by `scale`,
-    // and `sphere` (NFF).
-    let scaled = |name: &str, scale: &str, sphere: &str| {
+    // A quadrilateral and `more` (NFF), camera and all scaled by `scale`.
+    let scaled = |name: &str, scale: &str, more: &str| {
         let path = dir.join(name);
         let text = format!(
             "v from 0 -8{scale} 2{scale} at 0 0 0 up 0 0 1 angle 40 hither 1{scale} resolution 32 24\n\
              l 4{scale} -4{scale} 6{scale}\nf 1 1 1 0.7 0.3 10 0 1\n\
              p 4\n-3{scale} -1{scale} -1{scale}\n3{scale} -1{scale} -1{scale}\n\
-             3{scale} 3{scale} -1{scale}\n-2{scale} 3{scale} -1{scale}\n\
-             c\n-2{scale} 0 -1{scale} 0.5{scale}\n-2{scale} 0 1{scale} 0.5{scale}\n{sphere}"
+             3{scale} 3{scale} -1{scale}\n-2{scale} 3{scale} -1{scale}\n{more}"
         );
         std::fs::write(&path, text).unwrap();
         path
     };
-    let unscaled = every_method_agrees(&scaled("unit.nff", "", ""));
-    assert_ne!(unscaled, "0");
-    // Polygons and cones keep their hits down to about 1e-161.
-    let small = scaled("small.nff", "e-160", "");
-    assert_eq!(every_method_agrees(&small), unscaled);
+    // A cylinder and a sphere at `scale`.
+    let round = |scale: &str| {
+        format!(
+            "c\n-2{scale} 0 -1{scale} 0.5{scale}\n-2{scale} 0 1{scale} 0.5{scale}\n\
+             s 1{scale} 0 0 1{scale}\n"
+        )
+    };
+    // The object hit at each pixel centre, by the default method, after
+    // every method agreed with brute force on how many pixels hit.
+    let hit_objects = |scene: &Path| {
+        every_method_agrees(scene);
+        let dump = dir.join("hits.bin");
+        succeeded(&octobeam(&["hits", s(scene), "-o", s(&dump)]), "hits");
+        let bytes = std::fs::read(&dump).unwrap();
+        let records = &bytes[bytes.iter().position(|&b| b == b'\n').unwrap() + 1..];
+        let objects: Vec<i32> = records
+            .chunks(8)
+            .map(|r| i32::from_le_bytes(r[..4].try_into().unwrap()))
+            .collect();
+        assert!(objects.iter().any(|&o| o >= 0), "{}", scene.display());
+        objects
+    };
+    // Spheres and cones keep their hits down to radii of 1e-150, polygons
+    // down to sizes of about 1e-161.
+    let unit = hit_objects(&scaled("unit.nff", "", &round("")));
+    let small = hit_objects(&scaled("small.nff", "e-149", &round("e-149")));
+    assert_eq!(small, unit, "all at 1e-149");
+    let unit = hit_objects(&scaled("flat.nff", "", ""));
+    let smaller = hit_objects(&scaled("smaller.nff", "e-160", ""));
+    assert_eq!(smaller, unit, "a polygon at 1e-160");
     // Smaller ones are refused, naming the line and the defect.
     let out = octobeam(&["hits", s(&scaled("polygon.nff", "e-165", "")), "--summary"]);
     fails_saying(
@@ -294,16 +317,27 @@ fn objects_at_the_smallest_sizes_are_handled_exactly_and_smaller_ones_refused() 
         "polygon.nff:4:1: expected a non-degenerate polygon",
         "a polygon 1e-165 across",
     );
-    // A sphere of radius below 1e-150 would be hit where it is not (the
-    // square of its radius underflows in the quadratic): refused.
-    let sphere = scaled("sphere.nff", "e-140", "s 1e-140 0 0 1e-151\n");
-    fails_saying(
-        &octobeam(&["hits", s(&sphere), "--summary"]),
-        "sphere.nff:12:1: expected a non-degenerate sphere, found a radius of magnitude below 1e-150",
-        "a sphere of radius 1e-151",
-    );
-    let sphere = scaled("sphere.nff", "e-140", "s 1e-140 0 0 1e-150\n");
-    every_method_agrees(&sphere);
+    // Below radii of 1e-150 the quadratic's squares underflow and the
+    // object would be hit where it is not.
+    let tiny = [
+        (
+            "sphere.nff",
+            "sphere, found a radius",
+            "s 1e-140 0 0 1e-151\n",
+        ),
+        (
+            "cone.nff",
+            "cone, found radii",
+            "c\n0 0 -1e-140 1e-151\n0 0 1e-140 0\n",
+        ),
+    ];
+    for (name, what, object) in tiny {
+        fails_saying(
+            &octobeam(&["hits", s(&scaled(name, "e-140", object)), "--summary"]),
+            &format!("{name}:9:1: expected a non-degenerate {what} of magnitude below 1e-150"),
+            name,
+        );
+    }
 }
 
 /// The number of pixel centres of `scene` that hit, by `hits --summary`

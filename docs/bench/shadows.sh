@@ -60,7 +60,7 @@ shading = lambda r: r["seconds"]["shading"]
 timed = lambda r: r["seconds"]["shadow_rays_summed_over_threads"]
 total = lambda r: r["seconds"]["build"] + r["seconds"]["primary_visibility"] + r["seconds"]["shading"]
 for title, key in [("shading phase (the shadow rays, the shading arithmetic and the light buffers' build)", shading),
-                   ("shadow rays alone (timed around each query)", timed)]:
+                   ("shadow rays alone (timed per batch: a tile's segments toward one light)", timed)]:
     lines += [f"## Shadow phase (depth 1, 1 spp), {title}: seconds per million shadow rays", "",
               "| scene | shadow rays | blocked | " + " | ".join(configs) + " | baseline / cache | baseline / light-buffer |",
               "|---|---:|---:|" + "---:|" * (len(configs) + 2)]

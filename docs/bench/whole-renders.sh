@@ -60,7 +60,8 @@ lines = ["# Whole renders, depth 5: the default method against every ray through
          "  (beams + bvh-wide, `--shadows light-buffer`)",
          "- seconds: build + primary visibility + shading = total; shadow and secondary are the",
          "  time inside shadow queries and inside reflected/refracted rays' first-hit searches",
-         "  (timed per ray, summed; part of shading)", ""]
+         "  (shadow rays timed per batch, a tile's toward one light; reflected and refracted rays",
+         "  timed per ray; summed; part of shading)", ""]
 for setting in settings:
     w, h, spp = setting
     lines += [f"## {w}x{h}, {spp} spp", "",

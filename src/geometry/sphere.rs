@@ -1,7 +1,8 @@
 //! Ray–sphere intersection (the quadratic of Whitted 1980, in the stable form
 //! of Press et al.). A negative NFF radius marks a sphere seen only from
 //! inside; both sides are intersected, so only `|r|` matters here.
-//! Invariant: `radius > 0` and finite (the parser rejects zero radii).
+//! Invariant: `radius > 0` and finite; for parsed scenes at least
+//! [`crate::scene::nff::MIN_RADIUS`], so that its square is a normal number.
 
 use super::{first_root_in_range, solve_quadratic};
 use crate::math::{Aabb, Ray, Vec3};

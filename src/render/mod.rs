@@ -348,7 +348,6 @@ pub fn render(
     if settings.show == Some(show::Show::ShadowCost) {
         stats += charge_shadow_work(&shader, &structures, settings, &grid, &mut tiles);
     }
-    let in_region = |&(a, b): &(u32, u32)| region.contains(a / k, b / k);
     let image = match settings.show {
         Some(show) => {
             let picture = show::Picture::new(show, &tiles);
@@ -357,11 +356,10 @@ pub fn render(
                 .map(|t| {
                     (
                         t.tile,
-                        t.tile
-                            .cells()
-                            .zip(t.traces.iter().zip(&t.hits))
-                            .filter(|(cell, _)| in_region(cell))
-                            .map(|(_, (tr, h))| picture.colour(tr, h.is_some()))
+                        t.traces
+                            .iter()
+                            .zip(&t.hits)
+                            .map(|(tr, h)| picture.colour(tr, h.is_some()))
                             .collect(),
                     )
                 })
@@ -380,7 +378,6 @@ pub fn render(
                         settings,
                         &grid,
                         (&t.tile, &t.hits),
-                        Some(&region),
                         None,
                         scratch,
                     );
@@ -420,8 +417,7 @@ pub fn render(
 /// `settings.shading`'s order, with one shadow stage state for the tile: a
 /// tile cut by a region is shaded whole all the same, so that the shadow
 /// cache sees the samples it sees in the whole render. Returns the colours
-/// of the samples in the pixels of `keep` (every sample for `None`), in
-/// order, and their shading counters;
+/// of all the tile's samples, in order, and their shading counters;
 /// with `costs`, writes each sample's shadow work (intersection tests plus
 /// traversal steps of its shadow rays, at every depth; for segments a
 /// shadow beam answers, the tests on them) into its trace; the wavefront
@@ -433,7 +429,6 @@ fn shade_tile<'s>(
     settings: &RenderSettings,
     grid: &SampleGrid,
     (tile, hits): (&Tile, &[Option<Hit>]),
-    keep: Option<&Region>,
     mut costs: Option<&mut [SampleTrace]>,
     scratch: &mut TileScratch<'s>,
 ) -> (Vec<Vec3>, TraceStats) {
@@ -465,18 +460,7 @@ fn shade_tile<'s>(
             .collect(),
     };
     scratch.beams = shadows.into_scratch();
-    // The counters are the whole tile's; the colours the region's.
-    let k = grid.k;
-    let kept = match keep {
-        Some(region) if !region.holds(tile, k) => tile
-            .cells()
-            .zip(colours)
-            .filter(|&((a, b), _)| region.contains(a / k, b / k))
-            .map(|(_, colour)| colour)
-            .collect(),
-        _ => colours,
-    };
-    (kept, stats)
+    (colours, stats)
 }
 
 /// The working memory of shading, kept from tile to tile (by each of
@@ -501,10 +485,7 @@ fn charge_shadow_work(
         .map_init(TileScratch::default, |scratch, t| {
             let costs = Some(t.traces.as_mut_slice());
             let tile = (&t.tile, t.hits.as_slice());
-            shade_tile(
-                shader, structures, settings, grid, tile, None, costs, scratch,
-            )
-            .1
+            shade_tile(shader, structures, settings, grid, tile, costs, scratch).1
         })
         .reduce(TraceStats::default, |mut total, s| {
             total += s;
@@ -513,18 +494,29 @@ fn charge_shadow_work(
 }
 
 /// The box filter: each pixel of `region` is the mean of its `k * k`
-/// samples; `tiles` hold the colours of their samples in the region, in
-/// sample order.
+/// samples; `tiles` hold the colours of all their samples, in sample order
+/// (those of pixels outside the region are left out), and start on pixel
+/// boundaries. The samples of a pixel are added in sample order.
 fn box_filter(region: &Region, k: u32, tiles: Vec<(Tile, Vec<Vec3>)>) -> Image {
     let mut image = Image::new(region.width(), region.height());
     let weight = 1.0 / (k * k) as f64;
     for (tile, colours) in tiles {
-        let cells = tile
-            .cells()
-            .map(|(a, b)| (a / k, b / k))
-            .filter(|&(x, y)| region.contains(x, y));
-        for ((x, y), colour) in cells.zip(colours) {
-            image.pixels[region.index(x, y)] += colour * weight;
+        debug_assert!(tile.a0 % k == 0 && colours.len() == tile.cells().count());
+        let whole = region.holds(&tile, k);
+        let mut colours = colours.into_iter();
+        for b in tile.b0..tile.b1 {
+            let y = b / k;
+            // The cell's pixel column, and the cells left in it.
+            let (mut x, mut left) = (tile.a0 / k, k);
+            for colour in colours.by_ref().take(tile.width() as usize) {
+                if whole || region.contains(x, y) {
+                    image.pixels[region.index(x, y)] += colour * weight;
+                }
+                left -= 1;
+                if left == 0 {
+                    (x, left) = (x + 1, k);
+                }
+            }
         }
     }
     image

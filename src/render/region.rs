@@ -158,7 +158,8 @@ impl Region {
 
     /// Whether every pixel of `tile` is in the region.
     pub fn holds(&self, tile: &Tile, k: u32) -> bool {
-        self.intersection(&Region::pixels_of(tile, k)) == Some(Region::pixels_of(tile, k))
+        let pixels = Region::pixels_of(tile, k);
+        self.intersection(&pixels) == Some(pixels)
     }
 
     /// The pixels `tile`'s cells lie in.
@@ -303,5 +304,20 @@ mod tests {
         assert!(region.meets(&tile(8, 0), 2));
         assert!(!region.meets(&tile(0, 8), 2));
         assert!(Region::whole(4, 4).owns(&tile(0, 0), 2));
+        // Held: every pixel of the tile in the region, at the image's
+        // edges too (a tile cut short by them), for 1, 2 and 3 cells a side.
+        let r = |x0, y0, x1, y1| Region { x0, y0, x1, y1 };
+        assert!(Region::whole(4, 4).holds(&tile(0, 0), 2));
+        assert!(!region.holds(&tile(0, 0), 2));
+        let edge = Tile {
+            a0: 6,
+            b0: 9,
+            a1: 8,
+            b1: 12,
+        };
+        assert!(Region::whole(4, 4).holds(&edge, 3));
+        assert!(Region::whole(8, 6).holds(&edge, 2) && !r(0, 0, 8, 5).holds(&edge, 2));
+        assert!(Region::whole(8, 12).holds(&edge, 1) && !r(0, 0, 8, 11).holds(&edge, 1));
+        assert!(r(6, 9, 8, 12).holds(&edge, 1) && !r(7, 9, 8, 12).holds(&edge, 1));
     }
 }

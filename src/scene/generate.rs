@@ -105,6 +105,8 @@ pub fn random_scene(seed: u64, n: usize) -> Scene {
 /// [`random_scene`] with every position and size (the camera's, the
 /// light's and the objects') multiplied by `scale`, for tests at the
 /// extremes of the numbers a scene may hold; the same text at scale 1.
+/// Below a scale of about 1e-148 the smallest radii fall below
+/// [`nff::MIN_RADIUS`] and those objects are skipped.
 pub fn random_scene_scaled(seed: u64, n: usize, scale: f64) -> Scene {
     let mut rng = SplitMix64(seed);
     let p = |v: Vec3| format!("{} {} {}", v.x * scale, v.y * scale, v.z * scale);

@@ -37,11 +37,12 @@ pub const MAX_RESOLUTION: u64 = crate::limits::MAX_SIDE as u64;
 /// scale, and small enough that squares and products of coordinates (the
 /// scene's diagonal, a sphere's quadratic) stay finite.
 pub const MAX_MAGNITUDE: f64 = 1e150;
-/// Smallest magnitude of a sphere's radius: its square, in the intersection
-/// test's quadratic, stays a normal number. Below it the quadratic loses
-/// its precision and every method, brute force included, would hit such a
-/// sphere where it is not (the message in [`parse`] names this value).
-pub const MIN_SPHERE_RADIUS: f64 = 1e-150;
+/// Smallest magnitude of a sphere's radius, and of the larger of a cone's
+/// two: its square, in the intersection test's quadratic, stays a normal
+/// number. Below it the quadratic loses its precision and every method,
+/// brute force included, would hit such an object where it is not (the
+/// messages in [`parse`] name this value).
+pub const MIN_RADIUS: f64 = 1e-150;
 /// The longest part of a token an error message shows.
 const SHOWN_TOKEN: usize = 40;
 
@@ -437,7 +438,7 @@ pub fn parse(bytes: &[u8], file: &str, options: &ParseOptions) -> Result<Scene> 
                 let radius = p.number("sphere radius")?;
                 let shape = if radius == 0.0 {
                     Err("zero radius")
-                } else if radius.abs() < MIN_SPHERE_RADIUS {
+                } else if radius.abs() < MIN_RADIUS {
                     Err("a radius of magnitude below 1e-150")
                 } else {
                     Ok(Primitive::Sphere(Sphere::new(centre, radius)))
@@ -449,12 +450,19 @@ pub fn parse(bytes: &[u8], file: &str, options: &ParseOptions) -> Result<Scene> 
                 let base_radius = p.number("cone base radius")?;
                 let apex = p.vec3("cone apex")?;
                 let apex_radius = p.number("cone apex radius")?;
+                let larger = base_radius.abs().max(apex_radius.abs());
                 let shape = Cone::new(base, base_radius, apex, apex_radius)
-                    .map(Primitive::Cone)
                     .map_err(|d| match d {
                         ConeDefect::BaseIsApex => "base equal to apex",
                         ConeDefect::ZeroRadii => "both radii zero",
                         ConeDefect::MixedSigns => "radii of opposite signs",
+                    })
+                    .and_then(|cone| {
+                        if larger < MIN_RADIUS {
+                            Err("radii of magnitude below 1e-150")
+                        } else {
+                            Ok(Primitive::Cone(cone))
+                        }
                     });
                 add_object(&p, &mut b, &token, "cone", shape)?;
             }

@@ -83,8 +83,6 @@ pub struct SahBvh<'s> {
     nodes: Vec<SahNode>,
     /// The objects in leaf order.
     order: Vec<u32>,
-    /// Depth of the deepest leaf, the root at depth 0.
-    depth: usize,
     options: SahOptions,
 }
 
@@ -134,7 +132,6 @@ impl<'s> SahBvh<'s> {
         nodes.shrink_to_fit();
         SahBvh {
             objects,
-            depth: max_depth(&nodes),
             nodes,
             order: refs.iter().map(|r| r.object).collect(),
             options,
@@ -144,43 +141,26 @@ impl<'s> SahBvh<'s> {
     /// The structure report, with every broken invariant listed.
     pub fn validate(&self) -> BvhReport {
         let mut report = validate(self, &reference_boxes(self.objects));
-        if report.max_depth >= STACK_SIZE || report.max_depth != self.depth {
+        if report.max_depth >= STACK_SIZE {
             report.errors.push(format!(
-                "depth {} (recorded {}) exceeds the traversal stack of {STACK_SIZE}",
-                report.max_depth, self.depth
+                "depth {} exceeds the traversal stack of {STACK_SIZE}",
+                report.max_depth
             ));
         }
         report
     }
 
-    /// The two children of interior node `index`.
-    #[inline]
     /// The objects, the nodes in preorder and the objects in leaf order, for
     /// the wide hierarchy collapsed from this one.
     pub(super) fn into_parts(self) -> (&'s [Primitive], Vec<SahNode>, Vec<u32>, SahOptions) {
         (self.objects, self.nodes, self.order, self.options)
     }
 
+    /// The two children of interior node `index`.
+    #[inline]
     fn children(&self, index: usize) -> (usize, usize) {
         (index + 1, index + self.nodes[index].offset as usize)
     }
-}
-
-/// Depth of the deepest node of a preorder array, where children follow
-/// their parents.
-fn max_depth(nodes: &[SahNode]) -> usize {
-    let mut depth = vec![0; nodes.len()];
-    for (i, node) in nodes.iter().enumerate() {
-        if node.count == 0 {
-            for child in [i + 1, i + node.offset as usize] {
-                let below = depth[i] + 1;
-                if let Some(d) = depth.get_mut(child) {
-                    *d = below;
-                }
-            }
-        }
-    }
-    depth.into_iter().max().unwrap_or(0)
 }
 
 /// What the builder is told.
@@ -518,7 +498,9 @@ impl Traversal for SahBvh<'_> {
                     return;
                 }
                 top -= 1;
-                // SAFETY: every entry below `top` was written before.
+                // SAFETY: slot `top` (below the old `top`) was written by the
+                // push that raised `top` past it; pushes write before
+                // raising `top`.
                 let (index, entry) = unsafe { stack[top].assume_init() };
                 if entry <= cull {
                     current = index;
