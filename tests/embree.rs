@@ -16,7 +16,7 @@ use octobeam::scene::generate::Generator;
 use octobeam::scene::{Camera, Scene};
 
 mod common;
-use common::{load_spd, octobeam, stdout, succeeded, SPD_SCENES};
+use common::{load_spd, octobeam, scratch, stdout, succeeded, SPD_SCENES};
 
 /// The object seen at every sample of `grid` (row-major), by `method`.
 fn objects_seen(grid: &SampleGrid, method: &Method, scene: &Scene) -> Vec<Option<u32>> {
@@ -140,6 +140,53 @@ fn beams_never_hand_primary_rays_to_embree_native() {
             beam.threshold = 1_000_000;
         }
         assert_eq!(objects_seen(&grid, &method, &scene), exact, "{name}");
+    }
+}
+
+/// The shadow rays `render --stats` counts as blocked, with `options`.
+fn shadow_blocked(scene: &str, options: &[&str]) -> u64 {
+    let image = scratch("embree", "shadow_blocked").join("image.png");
+    let mut args = vec![
+        "render",
+        scene,
+        "--width",
+        "160",
+        "--height",
+        "128",
+        "--max-depth",
+        "2",
+    ];
+    args.extend_from_slice(&["--stats", "-o", image.to_str().unwrap()]);
+    args.extend_from_slice(options);
+    let out = octobeam(&args);
+    succeeded(&out, &format!("{scene} {options:?}"));
+    let stats: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    stats["counters"]["shadow_blocked"].as_u64().unwrap()
+}
+
+#[test]
+fn embree_native_shadows_have_no_acne_in_any_shadow_stage() {
+    // Hit points from Embree are f32-precise: shadow and secondary rays
+    // start at its surface offset in every stage, not only through its
+    // own occlusion queries (the light buffers once blocked eight times
+    // too many of teapot-6's shadow rays, by the surfaces they left).
+    for scene in ["teapot-6", "mount-6", "balls-4"] {
+        let exact = shadow_blocked(scene, &[]) as f64;
+        for stage in ["rays", "cache", "light-buffer", "beam"] {
+            let native = [
+                "--accel",
+                "embree-native",
+                "--primary",
+                "rays",
+                "--shadows",
+                stage,
+            ];
+            let blocked = shadow_blocked(scene, &native) as f64;
+            assert!(
+                (blocked - exact).abs() <= 0.01 * exact,
+                "{scene} {stage}: {blocked} blocked against {exact}"
+            );
+        }
     }
 }
 

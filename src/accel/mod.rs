@@ -79,6 +79,15 @@ pub trait Accelerator: Send + Sync {
     fn block(&self) -> (u32, u32) {
         (1, 1)
     }
+    /// How far past a surface a ray leaving it must start when the surface
+    /// point comes from this accelerator's hit: 0 for an exact accelerator
+    /// (the scene's own [`crate::scene::Scene::ray_offset`] suffices), more
+    /// for one whose hits are only `f32`-precise. Shading starts its shadow
+    /// and secondary rays at the larger of the two, so that every shadow
+    /// stage, not only this accelerator's own queries, sees the same rays.
+    fn surface_offset(&self) -> f64 {
+        0.0
+    }
     /// The closest hit of each ray of a block (at most `block()`'s area of
     /// them, neighbouring samples): one by one unless the accelerator has
     /// packets.

@@ -7,7 +7,9 @@
 //!
 //! Both sides of every surface are visible: the normal is turned towards the
 //! incoming ray. Secondary rays start at the hit point with `t_min` set to
-//! the scene's [`Scene::ray_offset`], a length relative to the scene's size.
+//! the scene's [`Scene::ray_offset`], a length relative to the scene's size,
+//! or the accelerator's [`Accelerator::surface_offset`] when larger (an
+//! accelerator whose hits are `f32`-precise).
 //!
 //! The shading of one hit is cut into its steps ([`Whitted::surface`],
 //! [`Whitted::shadow_segment`], [`Whitted::add_light`],
@@ -70,7 +72,7 @@ impl<'a> Whitted<'a> {
             scene,
             accel,
             max_depth,
-            offset: scene.ray_offset(),
+            offset: scene.ray_offset().max(accel.surface_offset()),
         }
     }
 

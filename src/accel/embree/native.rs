@@ -15,7 +15,10 @@
 //! least [`SURFACE_OFFSET`] of the scene's diagonal past it, as Embree's
 //! users offset their rays: its origin and the f32 distance of the hit it
 //! starts from are only f32-precise, and octobeam's own offset (a billionth
-//! of the scene) would let it hit its own surface.
+//! of the scene) would let it hit its own surface. The accelerator reports
+//! the offset ([`Accelerator::surface_offset`]), so that shading starts its
+//! rays there too, and the shadow stages that answer without Embree (the
+//! cache's test, the light buffers, shadow beams) see the same segments.
 //!
 //! Invariant: the object ids agree with brute force's on all but a few
 //! samples on silhouettes (`tests/embree.rs`).
@@ -340,6 +343,10 @@ macro_rules! packet {
 }
 
 impl Accelerator for EmbreeNative<'_> {
+    fn surface_offset(&self) -> f64 {
+        self.surface_offset as f64
+    }
+
     fn intersect(&self, ray: &Ray, _counters: &mut RayCounters) -> Option<Hit> {
         let scene = self.scene.as_ref()?;
         let mut rayhit = sys::RTCRayHit {
