@@ -765,6 +765,14 @@ fn main() -> ExitCode {
         eprintln!("interrupted");
         output::remove_pending_and_exit(130);
     });
+    // A file-size limit (`ulimit -f`): the write that passes it fails with
+    // "File too large", reported, and the files being written removed,
+    // instead of the signal killing the process and leaving them.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to "ignore" runs no handler.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     let result = match cli.command {
         Command::Render(args) => run_render(args),
         Command::Hits(args) => run_hits(args),

@@ -404,10 +404,12 @@ fn a_failed_write_keeps_the_previous_image_and_leaves_no_partial_file() {
         }
         let before = std::fs::read(&target).unwrap();
         let out = sh(&format!(
-            "ulimit -f 4; trap '' XFSZ; exec \"$OCTOBEAM\" render -o '{}' --width 400 --height 400",
+            "ulimit -f 4; exec \"$OCTOBEAM\" render -o '{}' --width 400 --height 400",
             s(&target)
         ));
-        failed(&out, &format!("render {format} past the file-size limit"));
+        // Reported (SIGXFSZ is ignored), not killed by the signal.
+        let context = format!("render {format} past the file-size limit");
+        fails_saying(&out, "File too large", &context);
         assert_eq!(
             std::fs::read(&target).unwrap(),
             before,
@@ -424,7 +426,7 @@ fn a_failed_write_keeps_the_previous_image_and_leaves_no_partial_file() {
     let dump = dir.join("hits.bin");
     std::fs::write(&dump, b"previous dump").unwrap();
     let out = sh(&format!(
-        "ulimit -f 4; trap '' XFSZ; exec \"$OCTOBEAM\" hits balls-4 -o '{}' --width 300 --height 300",
+        "ulimit -f 4; exec \"$OCTOBEAM\" hits balls-4 -o '{}' --width 300 --height 300",
         s(&dump)
     ));
     failed(&out, "hits past the limit");
@@ -432,7 +434,7 @@ fn a_failed_write_keeps_the_previous_image_and_leaves_no_partial_file() {
     let nff = dir.join("scene.nff");
     std::fs::write(&nff, b"previous scene").unwrap();
     let out = sh(&format!(
-        "ulimit -f 4; trap '' XFSZ; exec \"$OCTOBEAM\" gen paper-random -o '{}'",
+        "ulimit -f 4; exec \"$OCTOBEAM\" gen paper-random -o '{}'",
         s(&nff)
     ));
     failed(&out, "gen past the limit");
@@ -449,7 +451,7 @@ fn a_bench_writes_all_its_files_or_none() {
     std::fs::write(dir.join("report.md"), b"previous report").unwrap();
     std::fs::write(dir.join("notes.txt"), b"the user's own").unwrap();
     let out = sh(&format!(
-        "ulimit -f 8; trap '' XFSZ; exec \"$OCTOBEAM\" bench --quick --methods beam --resolutions 64x48 --quiet --out '{}'",
+        "ulimit -f 8; exec \"$OCTOBEAM\" bench --quick --methods beam --resolutions 64x48 --quiet --out '{}'",
         s(&dir)
     ));
     failed(&out, "bench past the file-size limit");
