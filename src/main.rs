@@ -246,9 +246,11 @@ fn parse_accel(s: &str) -> Result<AccelChoice, String> {
 
 impl MethodArgs {
     /// The method asked for, with the build options given, for an image of
-    /// `samples` primary samples of a scene of `objects` objects (which
-    /// decide the primary stage when none is asked for).
-    fn method(&self, samples: u64, objects: usize) -> Result<Method, String> {
+    /// `samples` primary samples of `scene` (its objects and the samples
+    /// decide the primary stage when none is asked for); an error when the
+    /// method cannot render the scene faithfully ([`Method::check`]).
+    fn method(&self, samples: u64, scene: &Scene) -> Result<Method, String> {
+        let objects = scene.objects.len();
         let name =
             match (self.accel, self.primary) {
                 (Some(AccelChoice::PaperBeam), Some(PrimaryArg::Rays)) => return Err(
@@ -271,7 +273,9 @@ impl MethodArgs {
                     }
                 }
             };
-        Ok(self.build.method(name))
+        let method = self.build.method(name);
+        method.check(&scene.objects, scene.view.from)?;
+        Ok(method)
     }
 }
 
@@ -920,9 +924,7 @@ fn run_render(args: RenderArgs) -> CliResult {
     args.image.check(&args.output)?;
     refuse_to_overwrite(&args.output, args.scene.as_deref())?;
     let grid = settings.sample_grid(&scene)?;
-    let method = args
-        .method
-        .method(settings.image_samples(), scene.objects.len())?;
+    let method = args.method.method(settings.image_samples(), &scene)?;
     let record = || RenderRecord::new(&scene, &settings, &method);
     if args.skip_existing && already_rendered(&args.output, &record(), &region)? {
         eprintln!(
@@ -1094,9 +1096,7 @@ fn run_hits(args: HitsArgs) -> CliResult {
         refuse_to_overwrite(path, Some(&args.scene))?;
     }
     let grid = settings.sample_grid(&scene)?;
-    let method = args
-        .method
-        .method(settings.image_samples(), scene.objects.len())?;
+    let method = args.method.method(settings.image_samples(), &scene)?;
     let hits = thread_pool(args.threads.threads)?.install(|| {
         let method = method.build(&scene.objects);
         octobeam::hits::region_hits(&grid, &method, &region)
@@ -1183,7 +1183,7 @@ fn run_stats(args: StatsArgs) -> CliResult {
     let scene = load_scene(Some(&args.scene), &args.scene_args)?;
     // The primary stage render would take at the scene's own resolution.
     let samples = RenderSettings::for_scene(&scene).image_samples();
-    let method = args.method.method(samples, scene.objects.len())?;
+    let method = args.method.method(samples, &scene)?;
     let start = Instant::now();
     let built = method.build(&scene.objects);
     let build_seconds = start.elapsed().as_secs_f64();

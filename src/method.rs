@@ -21,6 +21,7 @@ use crate::accel::octree::OctreeOptions;
 use crate::accel::{AccelKind, AccelSpec, Accelerator, Hit};
 use crate::beam::{BeamNeighbours, BeamOptions, BeamTracer};
 use crate::geometry::Primitive;
+use crate::math::Vec3;
 use crate::sampling::{SampleGrid, Tile};
 use crate::stats::TraceStats;
 use crate::visibility::{PrimaryVisibility, RayByRay, SampleTrace};
@@ -202,6 +203,19 @@ impl Method {
             | (AccelSpec::OctreeSamet(o), BeamNeighbours::Samet)
             | (AccelSpec::OctreeRoot(o), BeamNeighbours::Root) => o == beam.octree,
             _ => false,
+        }
+    }
+
+    /// Whether the method renders the scene of `objects` seen from `eye`
+    /// faithfully, else why not: every exact method does; `embree-native`
+    /// not beyond the scales its `f32` arithmetic holds
+    /// ([`crate::accel::embree::check_native_scene`]).
+    #[cfg_attr(not(feature = "embree"), allow(unused_variables))]
+    pub fn check(&self, objects: &[Primitive], eye: Vec3) -> Result<(), String> {
+        match self.accel {
+            #[cfg(feature = "embree")]
+            AccelSpec::EmbreeNative(_) => crate::accel::embree::check_native_scene(objects, eye),
+            _ => Ok(()),
         }
     }
 

@@ -16,7 +16,7 @@ use octobeam::scene::generate::Generator;
 use octobeam::scene::{Camera, Scene};
 
 mod common;
-use common::{load_spd, octobeam, scratch, stdout, succeeded, SPD_SCENES};
+use common::{failed, load_spd, octobeam, scratch, stderr, stdout, succeeded, SPD_SCENES};
 
 /// The object seen at every sample of `grid` (row-major), by `method`.
 fn objects_seen(grid: &SampleGrid, method: &Method, scene: &Scene) -> Vec<Option<u32>> {
@@ -188,6 +188,93 @@ fn embree_native_shadows_have_no_acne_in_any_shadow_stage() {
             );
         }
     }
+}
+
+#[test]
+fn embree_native_refuses_scenes_beyond_its_f32_range() {
+    let dir = scratch("embree", "f32_range");
+    // A sphere and a triangle, `scale` across, `offset` from the origin.
+    let scene = |name: &str, scale: f64, offset: f64| {
+        let p =
+            |x: f64, y: f64, z: f64| format!("{} {} {}", x * scale + offset, y * scale, z * scale);
+        let text = format!(
+            "v from {} at {} up 0 0 1 angle 40 hither {} resolution 32 24\nl {}\nf 1 1 1 0.7 0.3 10 0 1\n\
+             s {} {}\np 3\n{}\n{}\n{}\n",
+            p(0.0, -8.0, 2.0),
+            p(0.0, 0.0, 0.0),
+            scale,
+            p(4.0, -4.0, 6.0),
+            p(0.0, 0.0, 0.0),
+            scale,
+            p(-3.0, -1.0, -1.0),
+            p(3.0, -1.0, -1.0),
+            p(0.0, 3.0, -1.0),
+        );
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let cases = [
+        // Embree asserted (aborting the process) on rays from beyond 1.8e18.
+        (scene("huge.nff", 1e18, 0.0), "above 1e15"),
+        // Its f32 tests found wrong objects, or none.
+        (scene("tiny.nff", 1e-20, 0.0), "below 1e-12"),
+        // Shadow acne: f32 hit points rounded past its surface offset.
+        (scene("far.nff", 1.0, 1e5), "times the"),
+    ];
+    for (path, why) in &cases {
+        let path = path.to_str().unwrap();
+        for command in ["hits", "stats"] {
+            let mut args = vec![command, path, "--accel", "embree-native"];
+            if command == "hits" {
+                args.push("--summary");
+            }
+            let out = octobeam(&args);
+            failed(&out, &format!("{command} {path}"));
+            let message = stderr(&out);
+            assert!(
+                message.contains("embree-native (f32) cannot render this scene faithfully")
+                    && message.contains(why),
+                "{path}: {message}"
+            );
+            // The exact methods render it.
+            let exact: Vec<&str> = args
+                .iter()
+                .copied()
+                .filter(|a| !a.starts_with("--accel") && *a != "embree-native")
+                .collect();
+            succeeded(&octobeam(&exact), path);
+        }
+    }
+    // A benchmark skips the cell, with the reason in its row.
+    let out_dir = dir.join("bench");
+    let scenes = format!(
+        "{},{}",
+        cases[0].0.display(),
+        scene("near.nff", 1.0, 0.0).display()
+    );
+    let out = octobeam(&[
+        "bench",
+        "--scenes",
+        &scenes,
+        "--methods",
+        "embree-native",
+        "--resolutions",
+        "32x24",
+        "--primary-only",
+        "--quiet",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    succeeded(&out, "bench");
+    let table = std::fs::read_to_string(out_dir.join("results.csv")).unwrap();
+    let rows: Vec<&str> = table.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    assert!(
+        rows[0].contains("skipped") && rows[0].contains("above 1e15"),
+        "{table}"
+    );
+    assert!(rows[1].contains("measured"), "{table}");
 }
 
 #[test]

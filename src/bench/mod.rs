@@ -641,9 +641,15 @@ impl Bench {
     }
 
     /// Why `cell` is not run, if it is not: brute force for primary rays
-    /// over the limit.
+    /// over the limit, or a method that cannot render the scene faithfully
+    /// ([`Method::check`]).
     pub fn skip_reason(&self, cell: &Cell) -> Option<String> {
-        let objects = self.scenes[cell.scene].scene.objects.len();
+        let scene = &self.scenes[cell.scene].scene;
+        if let Err(reason) = self.config.methods[cell.method].check(&scene.objects, scene.view.from)
+        {
+            return Some(reason);
+        }
+        let objects = scene.objects.len();
         let cost = objects as f64 * cell.primary_rays() as f64;
         let brute = self.method(cell) == MethodName::rays(AccelKind::Brute);
         (brute && cost > self.config.brute_limit).then(|| {

@@ -27,7 +27,7 @@ mod exact;
 mod native;
 
 pub use exact::EmbreeExact;
-pub use native::{EmbreeNative, NativeOptions, Packet};
+pub use native::{check_scene as check_native_scene, EmbreeNative, NativeOptions, Packet};
 
 use crate::math::{f32_down, f32_up, Aabb};
 use embree::sys;

@@ -99,6 +99,58 @@ impl Default for NativeOptions {
 /// diagonal: a few hundred times f32's rounding of a hit point.
 const SURFACE_OFFSET: f64 = 1.0 / 16384.0;
 
+/// The largest coordinate magnitude (objects' boxes and the eye) of a scene
+/// `embree-native` renders: Embree asserts, aborting the process, on rays
+/// from beyond about 1.8e18, and its `f32` arithmetic fails well before.
+pub const MAX_MAGNITUDE: f64 = 1e15;
+
+/// The smallest diagonal of the objects' box it renders: below about 1e-15
+/// Embree's `f32` tests report wrong objects or none.
+pub const MIN_SIZE: f64 = 1e-12;
+
+/// The most the coordinates' magnitude may exceed the objects' diagonal:
+/// beyond it the `f32` rounding of hit points passes the surface offset
+/// ([`SURFACE_OFFSET`] of the diagonal) and shadow rays hit the surface
+/// they leave (measured at 80x80: balls-4, whose objects span 34, moved
+/// 3e3 from the origin, about 90 times that, blocked as many shadow rays
+/// as at the origin, within 1.5 % of the exact count; moved 1e4, about
+/// 300 times, 4.4 % too many).
+pub const MAX_MAGNITUDE_PER_SIZE: f64 = 100.0;
+
+/// Whether `embree-native` renders the scene of `objects` seen from `eye`
+/// faithfully; else why not.
+pub fn check_scene(objects: &[Primitive], eye: Vec3) -> Result<(), String> {
+    if objects.is_empty() {
+        return Ok(());
+    }
+    let bounds = bounds_of(objects);
+    let size = bounds.diagonal();
+    let magnitude = bounds
+        .min
+        .abs()
+        .max(bounds.max.abs())
+        .max(eye.abs())
+        .max_component();
+    let refused = |why: String| {
+        Err(format!(
+            "embree-native (f32) cannot render this scene faithfully: {why}; use an exact method (--accel bvh-wide, the default, or embree)"
+        ))
+    };
+    if magnitude > MAX_MAGNITUDE {
+        refused(format!(
+            "its coordinates reach {magnitude:e}, above {MAX_MAGNITUDE:e}"
+        ))
+    } else if size < MIN_SIZE {
+        refused(format!("its objects span {size:e}, below {MIN_SIZE:e}"))
+    } else if magnitude > MAX_MAGNITUDE_PER_SIZE * size {
+        refused(format!(
+            "its coordinates reach {magnitude:e}, more than {MAX_MAGNITUDE_PER_SIZE:e} times the {size:e} its objects span (f32 hit points would be rounded past its surface offset)"
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 /// The cones of the cone geometry, in primitive order.
 type Cones = Vec<Cone>;
 
