@@ -214,7 +214,24 @@ fn embree_native_refuses_scenes_beyond_its_f32_range() {
         std::fs::write(&path, text).unwrap();
         path
     };
+    let many = dir.join("many.nff");
+    let circle: String = (0..20_000)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 20_000.0;
+            format!("{} {} -1\n", 3.0 * a.cos(), 3.0 * a.sin())
+        })
+        .collect();
+    std::fs::write(
+        &many,
+        format!(
+            "{}p 20000\n{circle}",
+            std::fs::read_to_string(scene("near.nff", 1.0, 0.0)).unwrap()
+        ),
+    )
+    .unwrap();
     let cases = [
+        // Ear clipping is quadratic in a polygon's vertices.
+        (many, "20000 vertices"),
         // Embree asserted (aborting the process) on rays from beyond 1.8e18.
         (scene("huge.nff", 1e18, 0.0), "above 1e15"),
         // Its f32 tests found wrong objects, or none.
@@ -271,7 +288,7 @@ fn embree_native_refuses_scenes_beyond_its_f32_range() {
     let rows: Vec<&str> = table.lines().skip(1).collect();
     assert_eq!(rows.len(), 2, "{table}");
     assert!(
-        rows[0].contains("skipped") && rows[0].contains("above 1e15"),
+        rows[0].contains("skipped") && rows[0].contains("its ear clipping takes"),
         "{table}"
     );
     assert!(rows[1].contains("measured"), "{table}");

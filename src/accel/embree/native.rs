@@ -117,12 +117,25 @@ pub const MIN_SIZE: f64 = 1e-12;
 /// 300 times, 4.4 % too many).
 pub const MAX_MAGNITUDE_PER_SIZE: f64 = 100.0;
 
+/// The most vertices of a polygon it splits into triangles: ear clipping
+/// takes time quadratic in them (measured: 40,000 vertices 3.2 s), and a
+/// scene may hold polygons of up to 2^20.
+pub const MAX_CLIPPED_VERTICES: usize = 1 << 14;
+
 /// Whether `embree-native` renders the scene of `objects` seen from `eye`
 /// faithfully; else why not.
 pub fn check_scene(objects: &[Primitive], eye: Vec3) -> Result<(), String> {
     if objects.is_empty() {
         return Ok(());
     }
+    let most_vertices = objects
+        .iter()
+        .filter_map(|o| match o {
+            Primitive::Polygon(p) => Some(p.vertices().len()),
+            _ => None,
+        })
+        .max()
+        .unwrap_or(0);
     let bounds = bounds_of(objects);
     let size = bounds.diagonal();
     let magnitude = bounds
@@ -136,7 +149,11 @@ pub fn check_scene(objects: &[Primitive], eye: Vec3) -> Result<(), String> {
             "embree-native (f32) cannot render this scene faithfully: {why}; use an exact method (--accel bvh-wide, the default, or embree)"
         ))
     };
-    if magnitude > MAX_MAGNITUDE {
+    if most_vertices > MAX_CLIPPED_VERTICES {
+        refused(format!(
+            "a polygon has {most_vertices} vertices, above the {MAX_CLIPPED_VERTICES} its ear clipping takes"
+        ))
+    } else if magnitude > MAX_MAGNITUDE {
         refused(format!(
             "its coordinates reach {magnitude:e}, above {MAX_MAGNITUDE:e}"
         ))
