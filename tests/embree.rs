@@ -221,14 +221,10 @@ fn embree_native_refuses_scenes_beyond_its_f32_range() {
             format!("{} {} -1\n", 3.0 * a.cos(), 3.0 * a.sin())
         })
         .collect();
-    std::fs::write(
-        &many,
-        format!(
-            "{}p 20000\n{circle}",
-            std::fs::read_to_string(scene("near.nff", 1.0, 0.0)).unwrap()
-        ),
-    )
-    .unwrap();
+    // The same scene in range, and with a polygon of 20,000 vertices.
+    let near = scene("near.nff", 1.0, 0.0);
+    let text = std::fs::read_to_string(&near).unwrap();
+    std::fs::write(&many, format!("{text}p 20000\n{circle}")).unwrap();
     let cases = [
         // Ear clipping is quadratic in a polygon's vertices.
         (many, "20000 vertices"),
@@ -265,11 +261,7 @@ fn embree_native_refuses_scenes_beyond_its_f32_range() {
     }
     // A benchmark skips the cell, with the reason in its row.
     let out_dir = dir.join("bench");
-    let scenes = format!(
-        "{},{}",
-        cases[0].0.display(),
-        scene("near.nff", 1.0, 0.0).display()
-    );
+    let scenes = format!("{},{}", cases[0].0.display(), near.display());
     let out = octobeam(&[
         "bench",
         "--scenes",
