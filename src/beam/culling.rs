@@ -14,7 +14,10 @@
 //!   test's rounding, see `Silhouette::convex`) is accepted by that test, so
 //!   the plane's `t` alone answers it, the same to the bit; a concave
 //!   polygon, or one of more than eight edges, by the planes through the
-//!   edges of an octagon around it in its plane (`bounding_octagon`);
+//!   edges of an octagon around it in its plane (`bounding_octagon`), and
+//!   where a convex piece of its inside is proved ([`inner_piece`]), the
+//!   rays well inside that piece's planes are accepted as a convex
+//!   polygon's well inside its own are;
 //! - for the regular pattern, whose rows share one `y`, the same per *row*:
 //!   the `x` span of the silhouette (a quadratic's roots for a sphere, the
 //!   half-planes' cuts for a polygon) and the span surely inside a
@@ -34,6 +37,7 @@
 
 use super::cells::{rank_by, BeamCells};
 use super::convex::{ConvexPolygon, HalfPlane, Point};
+use super::inner_piece::inner_piece;
 use crate::accel::octree::Octree;
 use crate::geometry::edge_bands::largest_coordinate;
 use crate::geometry::{Cone, Polygon, Primitive};
@@ -101,7 +105,9 @@ impl CameraView {
             .zip(&silhouettes)
             .map(|(b, silhouette)| {
                 let rectangle = screen_rectangle(camera, b, longest);
-                let Silhouette::Convex(convex) = silhouette else {
+                let (Silhouette::Convex(convex) | Silhouette::Concave { bound: convex, .. }) =
+                    silhouette
+                else {
                     return rectangle;
                 };
                 if rectangle.max.0 - rectangle.min.0 <= small
@@ -109,7 +115,7 @@ impl CameraView {
                 {
                     return rectangle;
                 }
-                let grown = convex.edges(&edges).iter().map(|e| HalfPlane {
+                let grown = convex.planes.of(&edges).iter().map(|e| HalfPlane {
                     c: e.c + convex.eps,
                     ..*e
                 });
@@ -172,7 +178,7 @@ impl CameraView {
             }
             Silhouette::Convex(convex) => {
                 let mut well_inside = true;
-                for e in convex.edges(&self.edges) {
+                for e in convex.planes.of(&self.edges) {
                     let value = e.value(p);
                     if value < -convex.eps {
                         return Coverage::Outside;
@@ -180,6 +186,25 @@ impl CameraView {
                     well_inside &= value >= convex.inner;
                 }
                 if well_inside {
+                    Coverage::Inside
+                } else {
+                    Coverage::Unsure
+                }
+            }
+            Silhouette::Concave { bound, piece } => {
+                if bound
+                    .planes
+                    .of(&self.edges)
+                    .iter()
+                    .any(|e| e.value(p) < -bound.eps)
+                {
+                    Coverage::Outside
+                } else if piece
+                    .planes
+                    .of(&self.edges)
+                    .iter()
+                    .all(|e| e.value(p) >= piece.inner)
+                {
                     Coverage::Inside
                 } else {
                     Coverage::Unsure
@@ -212,17 +237,28 @@ impl CameraView {
             Silhouette::Convex(convex) if convex.inner == f64::INFINITY => {
                 // A bound: nothing is surely inside.
                 let mut maybe = within_rect;
-                for e in convex.edges(&self.edges) {
+                for e in convex.planes.of(&self.edges) {
                     maybe = cut(maybe, half_line(e.c + e.ny * y + convex.eps, e.nx));
                 }
                 (maybe, EMPTY_SPAN)
             }
             Silhouette::Convex(convex) => {
                 let (mut maybe, mut inside) = (within_rect, within_rect);
-                for e in convex.edges(&self.edges) {
+                for e in convex.planes.of(&self.edges) {
                     let at_y = e.c + e.ny * y;
                     maybe = cut(maybe, half_line(at_y + convex.eps, e.nx));
                     inside = cut(inside, half_line(at_y - convex.inner, e.nx));
+                }
+                (maybe, inside)
+            }
+            Silhouette::Concave { bound, piece } => {
+                let mut maybe = within_rect;
+                for e in bound.planes.of(&self.edges) {
+                    maybe = cut(maybe, half_line(e.c + e.ny * y + bound.eps, e.nx));
+                }
+                let mut inside = maybe;
+                for e in piece.planes.of(&self.edges) {
+                    inside = cut(inside, half_line(e.c + e.ny * y - piece.inner, e.nx));
                 }
                 (maybe, inside)
             }
@@ -282,24 +318,43 @@ enum Silhouette {
     },
     /// The screen points within a convex polygon's edge planes.
     Convex(ConvexSilhouette),
+    /// A concave polygon's: the screen points within the planes of a
+    /// convex bound of it (`bound`), and those well inside a convex piece
+    /// of its inside (`piece`), surely inside its outline.
+    Concave {
+        bound: ConvexSilhouette,
+        piece: InnerPiece,
+    },
 }
 
-/// Screen points within `eps` of half-planes `first .. first + len` of
-/// [`CameraView`]'s edges; those at least `inner` inside them all are well
-/// inside the outline.
+/// Half-planes `first .. first + len` of [`CameraView`]'s edges.
 #[derive(Clone, Copy)]
-struct ConvexSilhouette {
+struct Planes {
     first: u32,
     len: u8,
-    eps: f64,
+}
+
+impl Planes {
+    fn of<'a>(&self, all: &'a [HalfPlane]) -> &'a [HalfPlane] {
+        &all[self.first as usize..self.first as usize + self.len as usize]
+    }
+}
+
+/// The half-planes of a convex piece of a polygon's inside: screen points
+/// at least `inner` inside them all are well inside the polygon's outline.
+#[derive(Clone, Copy)]
+struct InnerPiece {
+    planes: Planes,
     inner: f64,
 }
 
-impl ConvexSilhouette {
-    /// Its half-planes among all of them.
-    fn edges<'a>(&self, all: &'a [HalfPlane]) -> &'a [HalfPlane] {
-        &all[self.first as usize..self.first as usize + self.len as usize]
-    }
+/// Screen points within `eps` of its half-planes; those at least `inner`
+/// inside them all are well inside the outline.
+#[derive(Clone, Copy)]
+struct ConvexSilhouette {
+    planes: Planes,
+    eps: f64,
+    inner: f64,
 }
 
 /// Rectangles of at most this many pixels a side are not cut to their
@@ -369,15 +424,23 @@ impl Silhouette {
                     Silhouette::Unknown
                 };
                 match exact {
-                    Silhouette::Unknown => Silhouette::convex(
-                        camera,
-                        &bounding_octagon(p),
-                        Accepted::Part,
-                        distance,
-                        near,
-                        size,
-                        edges,
-                    ),
+                    Silhouette::Unknown => {
+                        let bound = Silhouette::convex(
+                            camera,
+                            &bounding_octagon(p),
+                            Accepted::Part,
+                            distance,
+                            near,
+                            size,
+                            edges,
+                        );
+                        match bound {
+                            Silhouette::Convex(bound) => {
+                                Silhouette::concave(camera, p, bound, (distance, near, size), edges)
+                            }
+                            other => other,
+                        }
+                    }
                     known => known,
                 }
             }
@@ -395,6 +458,52 @@ impl Silhouette {
                     ),
                     None => Silhouette::Unknown,
                 }
+            }
+        }
+    }
+
+    /// A concave polygon's (or one of many edges) silhouette: `bound`, and a
+    /// convex piece of its inside ([`inner_piece`]) when one is found whose
+    /// rays can be told well inside; else `bound` alone.
+    fn concave(
+        camera: &Camera,
+        polygon: &Polygon,
+        bound: ConvexSilhouette,
+        (distance, near, size): (f64, f64, f64),
+        edges: &mut Vec<HalfPlane>,
+    ) -> Silhouette {
+        let projected = polygon.projected();
+        let Some(corners) = inner_piece(projected, MAX_SILHOUETTE_EDGES) else {
+            return Silhouette::Convex(bound);
+        };
+        let outline: Vec<Vec3> = corners
+            .iter()
+            .map(|&i| polygon.point_over(projected[i]))
+            .collect();
+        let magnitude = polygon
+            .vertices()
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs().max_component()));
+        let before = edges.len();
+        match Silhouette::convex(
+            camera,
+            &outline,
+            Accepted::Piece(magnitude),
+            distance,
+            near,
+            size,
+            edges,
+        ) {
+            Silhouette::Convex(piece) if piece.inner.is_finite() => Silhouette::Concave {
+                bound,
+                piece: InnerPiece {
+                    planes: piece.planes,
+                    inner: piece.inner,
+                },
+            },
+            _ => {
+                edges.truncate(before);
+                Silhouette::Convex(bound)
             }
         }
     }
@@ -480,23 +589,29 @@ impl Silhouette {
         let corner = camera.lattice_point(0.0, 0.0, 1);
         let longest = camera.direction(corner.0, corner.1).length();
         let magnitude = |v: Vec3| v.x.abs().max(v.y.abs()).max(v.z.abs());
+        let polygon_coordinates = match accepted {
+            Accepted::Piece(magnitude) => magnitude,
+            _ => 0.0,
+        };
         let coordinates = outline
             .iter()
-            .fold(magnitude(camera.eye), |m, &v| m.max(magnitude(v)));
+            .fold(magnitude(camera.eye).max(polygon_coordinates), |m, &v| {
+                m.max(magnitude(v))
+            });
         let far = from_eye.iter().fold(0.0f64, |m, v| m.max(v.length()));
         let mu = 1e-9 * (coordinates + far) / plane_distance.min(near);
-        let inner = if accepted == Accepted::All
-            && planes.len() == n
-            && plane_distance > 0.0
-            && mu < 1e-2
-        {
-            mu * longest
-        } else {
-            f64::INFINITY
-        };
+        let inner =
+            if accepted != Accepted::Part && planes.len() == n && plane_distance > 0.0 && mu < 1e-2
+            {
+                mu * longest
+            } else {
+                f64::INFINITY
+            };
         Silhouette::Convex(ConvexSilhouette {
-            first,
-            len: planes.len() as u8,
+            planes: Planes {
+                first,
+                len: planes.len() as u8,
+            },
             eps: 1e-9 * longest,
             inner,
         })
@@ -505,10 +620,13 @@ impl Silhouette {
 
 /// How much of the region inside a convex outline the polygon's inside
 /// test accepts.
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Clone, Copy, PartialEq)]
 enum Accepted {
     /// All of it: the outline is the polygon's own.
     All,
+    /// All of it: the outline is a convex piece of the inside of a concave
+    /// polygon ([`inner_piece`]) whose coordinates reach this magnitude.
+    Piece(f64),
     /// Some of it: the outline bounds the polygon.
     Part,
 }
@@ -829,6 +947,18 @@ mod tests {
     /// A star of `n` vertices around `c` in the plane of `a` and `b`, at
     /// random radii up to `size` (concave: spikes and notches alternate at
     /// random; its silhouette is the octagon around it).
+    /// A gear face of radii `size` and `1.3 size` around `c`, in the plane
+    /// of `a` and `b` ([`super::super::inner_piece::gear`]).
+    fn gear(c: Vec3, a: Vec3, b: Vec3, size: f64, teeth: usize) -> Vec<Vec3> {
+        let normal = a.cross(b).normalize();
+        let u = a.cross(normal).normalize() * size;
+        let v = normal.cross(u);
+        super::super::inner_piece::gear(teeth, 1.3, (0.0, 0.0))
+            .into_iter()
+            .map(|(x, y)| c + u * x + v * y)
+            .collect()
+    }
+
     fn star(rng: &mut SplitMix64, c: Vec3, a: Vec3, b: Vec3, size: f64, n: usize) -> Vec<Vec3> {
         let normal = a.cross(b).normalize();
         let u = a.cross(normal).normalize();
@@ -964,7 +1094,8 @@ mod tests {
                     let v = n.cross(u);
                     vec![c - u - v, c + u - v, c + u + v, c - u + v]
                 }
-                4 => star(rng, c, a, b, size, 40),
+                4 if rng.below(2) == 0 => star(rng, c, a, b, size, 40),
+                4 => gear(c, a, b, size * 0.5, 36),
                 _ => {
                     // An L, concave at its inner corner.
                     let n = a.cross(b).normalize();
@@ -1050,24 +1181,27 @@ mod tests {
 
     /// At the very edge of where a polygon's coverage is `Inside` (found by
     /// bisection towards points that are not), the plane's `t` is still the
-    /// intersection test's answer: for triangles and quads seen from near
-    /// and far, at grazing angles and far from the origin.
+    /// intersection test's answer: for triangles, quads and gear faces (a
+    /// convex piece of their inside) seen from near and far, at grazing
+    /// angles and far from the origin.
     #[test]
     fn surely_inside_holds_up_to_its_edge() {
-        let mut edges_found = 0;
-        for seed in 0..400u64 {
+        let (mut edges_found, mut gear_edges) = (0, 0);
+        for seed in 0..600u64 {
             let mut rng = SplitMix64(seed);
-            let offset = Vec3::splat([0.0, 1e3, 1e6][seed as usize % 3]);
+            let offset = Vec3::splat([0.0, 1e3, 1e6][seed as usize / 3 % 3]);
             let (a, b) = (rng.direction(), rng.direction());
             let c = offset + rng.in_cube(0.5);
             let size = rng.range(0.01, 2.0);
             let n = a.cross(b).normalize();
-            let vertices = if seed % 2 == 0 {
-                vec![c, c + a * size, c + b * size]
-            } else {
-                let u = a.cross(n).normalize() * size;
-                let v = n.cross(u);
-                vec![c - u - v, c + u - v, c + u + v, c - u + v]
+            let vertices = match seed % 3 {
+                0 => vec![c, c + a * size, c + b * size],
+                1 => {
+                    let u = a.cross(n).normalize() * size;
+                    let v = n.cross(u);
+                    vec![c - u - v, c + u - v, c + u + v, c - u + v]
+                }
+                _ => gear(c, a, b, size, 36),
             };
             let Ok(polygon) = Polygon::new(vertices, None) else {
                 continue;
@@ -1095,6 +1229,7 @@ mod tests {
                 }
                 let inside = last_holding(centre, far, surely_inside);
                 edges_found += 1;
+                gear_edges += usize::from(seed % 3 == 2);
                 let ray = camera.primary_ray(inside.0, inside.1);
                 let t = objects[0].intersect(&ray).map(f64::to_bits);
                 assert!(t.is_some(), "seed {seed}: no hit at {inside:?}");
@@ -1108,6 +1243,7 @@ mod tests {
             }
         }
         assert!(edges_found > 1000, "{edges_found} edges found");
+        assert!(gear_edges > 1000, "{gear_edges} edges of gear pieces found");
     }
 
     /// Along screen rows, the last points whose rays still hit a sphere or

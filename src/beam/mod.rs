@@ -52,6 +52,7 @@ pub mod cells;
 pub mod convex;
 pub mod culling;
 pub mod footprint;
+mod inner_piece;
 pub mod mask;
 pub mod options;
 pub mod scan;
