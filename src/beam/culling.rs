@@ -520,15 +520,18 @@ impl Silhouette {
     /// only grows the region.
     ///
     /// A ray at least `inner` inside every plane (when none was left out
-    /// and the outline is the polygon's own)
+    /// and the outline is the polygon's own, or a piece of its inside)
     /// makes an angle of at least `mu = inner / longest` with each, so it
     /// meets the outline's plane at least `mu t >= mu near` from every edge,
     /// and at least `mu near / sqrt 3` after the inside test's projection.
     /// The rounding of that test's point (of `t`, relatively `~3 eps (C +
     /// t) / h` with `h` the eye's distance from the plane and `C` the
-    /// coordinates' magnitude, and of `origin + dir t`, `~eps (C + t)`) and
-    /// of its crossings (`~eps C`) lies some 10^6 times below that with
-    /// `mu = 10^-9 (C + far) / min(h, near)`, so the test accepts.
+    /// coordinates' magnitude, the polygon's whole outline's for a piece,
+    /// and of `origin + dir t`, `~eps (C + t)`) and of its crossings (`~eps
+    /// C`) lies some 10^6 times below that with `mu = 10^-9 (C + far) /
+    /// min(h, near)`, so the test accepts. For a piece, that depth is also
+    /// some 190 times what [`inner_piece`] proves inside the outline
+    /// (`10^-12` of its extent, at most `2 C`).
     fn convex(
         camera: &Camera,
         outline: &[Vec3],
@@ -944,9 +947,6 @@ mod tests {
     use crate::random::SplitMix64;
     use crate::scene::View;
 
-    /// A star of `n` vertices around `c` in the plane of `a` and `b`, at
-    /// random radii up to `size` (concave: spikes and notches alternate at
-    /// random; its silhouette is the octagon around it).
     /// A gear face of radii `size` and `1.3 size` around `c`, in the plane
     /// of `a` and `b` ([`super::super::inner_piece::gear`]).
     fn gear(c: Vec3, a: Vec3, b: Vec3, size: f64, teeth: usize) -> Vec<Vec3> {
@@ -959,6 +959,9 @@ mod tests {
             .collect()
     }
 
+    /// A star of `n` vertices around `c` in the plane of `a` and `b`, at
+    /// random radii up to `size` (concave: spikes and notches alternate at
+    /// random; its silhouette is the octagon around it).
     fn star(rng: &mut SplitMix64, c: Vec3, a: Vec3, b: Vec3, size: f64, n: usize) -> Vec<Vec3> {
         let normal = a.cross(b).normalize();
         let u = a.cross(normal).normalize();
@@ -1203,7 +1206,7 @@ mod tests {
                 }
                 _ => gear(c, a, b, size, 36),
             };
-            let Ok(polygon) = Polygon::new(vertices, None) else {
+            let Ok(polygon) = Polygon::new(vertices.clone(), None) else {
                 continue;
             };
             let objects = vec![Primitive::Polygon(polygon)];
@@ -1217,12 +1220,25 @@ mod tests {
             };
             let centre = camera.lattice_point(16.0, 16.0, 1);
             let reach = camera.lattice_point(0.0, 0.0, 1);
-            for _ in 0..20 {
+            // Towards random directions, and past every vertex (the corners
+            // of a gear's piece among them, where its edges leave the
+            // outline's).
+            let random = (0..20).map(|_| {
                 let angle = rng.range(0.0, std::f64::consts::TAU);
-                let far = (
+                (
                     centre.0 + (reach.0 - centre.0).abs() * 2.0 * angle.cos(),
                     centre.1 + (reach.1 - centre.1).abs() * 2.0 * angle.sin(),
-                );
+                )
+            });
+            let corners = vertices.iter().filter_map(|&v| {
+                let p = camera.project_direction(v - camera.eye)?;
+                Some((
+                    centre.0 + (p.0 - centre.0) * 1.2,
+                    centre.1 + (p.1 - centre.1) * 1.2,
+                ))
+            });
+            let targets: Vec<Point> = random.chain(corners).collect();
+            for far in targets {
                 let surely_inside = |p: Point| culling.coverage(0, p) == Coverage::Inside;
                 if !surely_inside(centre) || surely_inside(far) {
                     continue;
@@ -1243,7 +1259,7 @@ mod tests {
             }
         }
         assert!(edges_found > 1000, "{edges_found} edges found");
-        assert!(gear_edges > 1000, "{gear_edges} edges of gear pieces found");
+        assert!(gear_edges > 10_000, "{gear_edges} edges of gear pieces found");
     }
 
     /// Along screen rows, the last points whose rays still hit a sphere or

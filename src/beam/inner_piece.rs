@@ -5,10 +5,11 @@
 //! well inside its own outline do.
 //!
 //! The piece is the convex hull of the outline's reflex vertices (where it
-//! turns inwards), thinned to at most a given number of its corners (a
-//! subset of a convex polygon's corners, in order, is convex and inside
-//! it). SPD's gear faces, whose reflex vertices are the roots of their
-//! teeth, get most of their disc.
+//! turns inwards; of all its vertices when there are fewer than three),
+//! thinned to at most a given number of its corners (a subset of a convex
+//! polygon's corners, in order, is convex and inside it). SPD's gear faces,
+//! whose reflex vertices are the roots of their teeth, get most of their
+//! disc; a convex polygon of many edges, most of itself.
 //!
 //! It is kept only when proved inside the outline, in the plane the
 //! polygon's inside test works in (its projected vertices), each test
@@ -23,16 +24,17 @@
 //! the even–odd rule gives all of it one answer, which by (2) is inside.
 //! The outline may be any polygon, simple or not.
 //!
-//! Invariant: every point of a returned piece deeper inside it than
-//! [`MARGIN`] times the outline's extent and magnitude is inside the
-//! outline by the even–odd rule, in exact arithmetic; the callers' margins,
-//! far above this one, keep their samples that deep. The tests work in a
-//! frame where the outline spans 1, so they hold at every scale.
+//! Invariant: every point of a returned piece a little deeper inside it
+//! than [`MARGIN`] times the outline's extent (by a few `eps` of it, the
+//! frame's rounding) is inside the outline by the even–odd rule, in exact
+//! arithmetic; the callers' margins, far above this one, keep their
+//! samples that deep. The tests work in a frame where the outline spans 1,
+//! so they hold at every scale and distance from the origin.
 
-/// The margin of the tests, relative to the outline's extent and
-/// magnitude: far above the rounding of their products of differences
+/// The margin of the tests, relative to the outline's extent: far above
+/// the rounding of the frame and of the tests' products of differences
 /// (`~1e-16`), far below the margins of the silhouettes that use a piece
-/// (`~1e-9`).
+/// (`~1e-9` of the coordinates' magnitude).
 pub const MARGIN: f64 = 1e-12;
 
 /// Indices into `outline` (the projected vertices of a polygon) of the
@@ -55,20 +57,20 @@ pub fn inner_piece(outline: &[(f64, f64)], max_corners: usize) -> Option<Vec<usi
         fold(f64::max, |p| p.1, f64::NEG_INFINITY),
     );
     let extent = (u1 - u0).max(v1 - v0);
-    let magnitude = u0.abs().max(u1.abs()).max(v0.abs()).max(v1.abs());
     if !(extent >= f64::MIN_POSITIVE && extent.is_finite()) {
         return None;
     }
     // In a frame where the outline spans 1, so that no product of the
     // tests overflows or underflows at any scale; the frame's own rounding
-    // (`~eps` of the magnitude) lies far within the margin.
+    // (`~eps` of the extent: each difference is rounded relative to
+    // itself) lies far within the margin.
     let outline = Ring::new(
         outline
             .iter()
             .map(|p| ((p.0 - u0) / extent, (p.1 - v0) / extent))
             .collect(),
     );
-    let margin = MARGIN * (1.0 + magnitude / extent);
+    let margin = MARGIN;
     let area = (0..n).fold(0.0, |a, i| {
         let (p, q, _) = outline.edge(i);
         a + p.0 * q.1 - q.0 * p.1
@@ -84,7 +86,14 @@ pub fn inner_piece(outline: &[(f64, f64)], max_corners: usize) -> Option<Vec<usi
             orient(a, b, c) * side < -margin * (before + after)
         })
         .collect();
-    let hull = convex_hull(&outline.points, &reflex, margin);
+    let all: Vec<usize>;
+    let corners = if reflex.len() >= 3 {
+        &reflex
+    } else {
+        all = (0..n).collect();
+        &all
+    };
+    let hull = convex_hull(&outline.points, corners, margin);
     if hull.len() < 3 {
         return None;
     }
@@ -304,8 +313,13 @@ mod tests {
                 );
             }
         }
-        // Far from the origin for its size, it gets none.
-        assert_eq!(inner_piece(&gear(36, 1.3, (1e13, 0.0)), 8), None);
+        // Far from the origin for its size, a piece all the same.
+        let far = gear(36, 1.3, (1e10, 0.0));
+        let piece = inner_piece(&far, 8).expect("a piece far away");
+        assert_eq!(piece.len(), 8);
+        assert!(inside_points(&far, &piece)
+            .iter()
+            .all(|&p| even_odd(&far, p)));
     }
 
     #[test]
@@ -352,8 +366,9 @@ mod tests {
     }
 
     #[test]
-    fn outlines_without_a_sure_piece_get_none() {
-        // An L: one reflex vertex.
+    fn convex_outlines_are_their_own_piece_and_unsure_ones_get_none() {
+        // An L: one reflex vertex, and the hull of all its vertices holds
+        // its notch.
         let l = [
             (0.0, 0.0),
             (2.0, 0.0),
@@ -363,9 +378,13 @@ mod tests {
             (0.0, 2.0),
         ];
         assert_eq!(inner_piece(&l, 8), None);
-        // A convex square: no reflex vertex.
+        // A convex outline is its own piece, thinned.
         let square = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
-        assert_eq!(inner_piece(&square, 8), None);
+        assert_eq!(inner_piece(&square, 8), Some(vec![0, 1, 2, 3]));
+        let disc: Vec<(f64, f64)> = (0..32)
+            .map(|i| (std::f64::consts::TAU * f64::from(i) / 32.0).sin_cos())
+            .collect();
+        assert_eq!(inner_piece(&disc, 8).map(|p| p.len()), Some(8));
         // Reflex vertices whose hull reaches outside: a comb whose notches
         // are deep enough that the chord between two notch bottoms crosses
         // a tooth.
@@ -383,18 +402,10 @@ mod tests {
             (1.0, 3.0),
             (0.0, 3.0),
         ];
-        if let Some(piece) = inner_piece(&comb, 8) {
-            assert!(inside_points(&comb, &piece)
-                .iter()
-                .all(|&p| even_odd(&comb, p)));
-        }
+        assert_eq!(inner_piece(&comb, 8), None);
         // A gear whose roots' octagon a spike crosses.
         let mut spiked = gear(8, 1.5, (0.0, 0.0));
         spiked.insert(2, (0.0, 0.0));
-        if let Some(piece) = inner_piece(&spiked, 8) {
-            assert!(inside_points(&spiked, &piece)
-                .iter()
-                .all(|&p| even_odd(&spiked, p)));
-        }
+        assert_eq!(inner_piece(&spiked, 8), None);
     }
 }
