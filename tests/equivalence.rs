@@ -393,6 +393,51 @@ fn objects_straddling_and_on_split_planes() {
     assert_matches_brute(&scene, &rays, "split-plane scene");
 }
 
+/// Polygons whose vertices leave their plane (NFF does not require them to
+/// be coplanar): the region the inside test accepts, the plane's over the
+/// projected outline, then reaches outside the vertices' box, and every
+/// method must still find the hits there. Quadrilaterals and gear-like
+/// outlines of 40 vertices, vertices moved off the plane by up to a fifth
+/// of the size, at scales 1 and 1e-100.
+#[test]
+fn non_planar_polygons_are_hit_wherever_their_inside_test_accepts() {
+    for (seed, scale) in [(1u64, 1.0), (2, 1.0), (3, 1e-100)] {
+        let mut rng = SplitMix64(seed);
+        let mut text = String::new();
+        for i in 0..12 {
+            let c = rng.in_cube(2.0);
+            let (a, b) = (rng.direction(), rng.direction());
+            let normal = a.cross(b).normalize();
+            let u = a.cross(normal).normalize();
+            let v = normal.cross(u);
+            let size = rng.range(0.3, 1.5);
+            let n = if i % 2 == 0 { 4 } else { 40 };
+            text += &format!("p {n}\n");
+            for k in 0..n {
+                let angle = std::f64::consts::TAU * k as f64 / n as f64;
+                let r = size * if n > 4 && k % 4 < 2 { 1.3 } else { 1.0 };
+                let off = normal * (size * rng.range(-0.2, 0.2));
+                let p = (c + u * (r * angle.cos()) + v * (r * angle.sin()) + off) * scale;
+                text += &format!("{:e} {:e} {:e}\n", p.x, p.y, p.z);
+            }
+        }
+        let (y, z, hither) = (-10.0 * scale, 3.0 * scale, scale);
+        let view = format!(
+            "v from 0 {y:e} {z:e} at 0 0 0 up 0 0 1 angle 45 hither {hither:e} resolution 16 16"
+        );
+        let scene = parse(&format!("{view}\n{text}"));
+        let what = format!("non-planar polygons, seed {seed}, scale {scale:e}");
+        let mut rays: Vec<Ray> = random_rays(seed, 400, 3.0)
+            .into_iter()
+            .map(|r| Ray::new(r.origin * scale, r.dir, r.t_min * scale, r.t_max * scale))
+            .collect();
+        let grid = sample_grid(&scene, 24, 20, 1, None);
+        rays.extend(primary_rays(&grid));
+        assert_matches_brute(&scene, &rays, &what);
+        assert_methods_match_brute(&scene, &grid, &rays[..100], &what);
+    }
+}
+
 #[test]
 fn primary_rays_of_every_spd_scene() {
     for name in SPD_SCENES {

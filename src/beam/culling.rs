@@ -408,8 +408,8 @@ impl Silhouette {
                 let projected = p.projected();
                 let exact = if projected.len() <= MAX_SILHOUETTE_EDGES {
                     let mut outline = [Vec3::ZERO; MAX_SILHOUETTE_EDGES];
-                    for (corner, &q) in outline.iter_mut().zip(projected) {
-                        *corner = p.point_over(q);
+                    for (corner, q) in outline.iter_mut().zip(p.accepted_corners()) {
+                        *corner = q;
                     }
                     Silhouette::convex(
                         camera,
@@ -1259,7 +1259,10 @@ mod tests {
             }
         }
         assert!(edges_found > 1000, "{edges_found} edges found");
-        assert!(gear_edges > 10_000, "{gear_edges} edges of gear pieces found");
+        assert!(
+            gear_edges > 10_000,
+            "{gear_edges} edges of gear pieces found"
+        );
     }
 
     /// Along screen rows, the last points whose rays still hit a sphere or

@@ -1,6 +1,10 @@
-//! Planar polygons, convex or concave, and polygonal patches.
+//! Polygons, convex or concave, and polygonal patches.
 //!
-//! A ray meets the polygon's plane at one `t`; the hit counts when the point,
+//! The plane is the one through the first vertex with Newell's normal, so
+//! the polygon of vertices that are not coplanar (which NFF allows) is the
+//! plane's region over their projected outline, whose corners
+//! ([`Polygon::accepted_corners`]) the bounding box holds as well as the
+//! vertices. A ray meets the polygon's plane at one `t`; the hit counts when the point,
 //! projected onto the coordinate plane that drops the normal's dominant axis,
 //! lies inside the polygon by the even–odd crossing rule (Haines, "Point in
 //! Polygon Strategies", Graphics Gems IV, 1994). The crossing rule is right for
@@ -15,7 +19,8 @@
 //! barycentric weights inside the triangle that holds the point.
 //!
 //! Invariants: at least three vertices, non-zero area (Newell's normal is
-//! non-zero), unit `normal`, and for patches non-zero vertex normals.
+//! non-zero), unit `normal`, for patches non-zero vertex normals, and
+//! `bounds` holding the vertices and the accepted corners.
 
 use super::edge_bands::{self, EdgeBands};
 use crate::math::{Aabb, Ray, Vec3};
@@ -111,7 +116,7 @@ impl Polygon {
         } else {
             Vec::new()
         };
-        Ok(Polygon {
+        let mut polygon = Polygon {
             bands: EdgeBands::new(&projected).map(Box::new),
             plane_offset: normal.dot(vertices[0]),
             vertices,
@@ -122,7 +127,12 @@ impl Polygon {
             bounds,
             vertex_normals,
             triangles,
-        })
+        };
+        // The region the inside test accepts leaves the vertices' box when
+        // they are not coplanar: the box holds both, so that every hit
+        // lies in it.
+        polygon.bounds = bounds.union(&Aabb::from_points(polygon.accepted_corners()));
+        Ok(polygon)
     }
 
     pub fn vertices(&self) -> &[Vec3] {
@@ -203,6 +213,14 @@ impl Polygon {
             .with_axis(self.u_axis, u)
             .with_axis(self.v_axis, v)
             .with_axis(drop, w)
+    }
+
+    /// The corners of the region [`Polygon::intersect`] accepts: the
+    /// plane's points over the projected vertices ([`Polygon::point_over`]),
+    /// the vertices themselves, within rounding, when they are coplanar
+    /// (NFF does not require it).
+    pub fn accepted_corners(&self) -> impl Iterator<Item = Vec3> + '_ {
+        self.projected.iter().map(|&q| self.point_over(q))
     }
 
     pub fn normal_at(&self, point: Vec3) -> Vec3 {
@@ -319,6 +337,41 @@ mod tests {
             None,
         )
         .unwrap()
+    }
+
+    /// A quadrilateral whose vertices leave its plane: every point it is
+    /// hit at lies in its box (the accepted region's corners leave the
+    /// vertices' own box along the plane's normal).
+    #[test]
+    fn the_box_holds_every_hit_of_a_polygon_off_its_plane() {
+        let quad = Polygon::new(
+            vec![
+                Vec3::new(0.0, 0.0, 0.47),
+                Vec3::new(1.0, 0.0, 0.5),
+                Vec3::new(1.0, 1.0, 0.5),
+                Vec3::new(0.0, 1.0, -0.49),
+            ],
+            None,
+        )
+        .unwrap();
+        let vertex_box = Aabb::from_points(quad.vertices().iter().copied());
+        let mut rng = crate::random::SplitMix64(5);
+        let (mut hits, mut outside_vertex_box) = (0, 0);
+        for _ in 0..20_000 {
+            let origin = rng.in_cube(3.0);
+            let target = Vec3::new(rng.range(0.0, 1.0), rng.range(0.0, 1.0), 0.0);
+            let r = ray(origin, (target - origin).normalize());
+            if let Some(t) = quad.intersect(&r) {
+                hits += 1;
+                let p = r.at(t);
+                assert!(quad.bounds().expanded(1e-12).contains(p), "{p:?}");
+                outside_vertex_box += usize::from(!vertex_box.contains(p));
+            }
+        }
+        assert!(
+            hits > 1000 && outside_vertex_box > 100,
+            "{hits} hits, {outside_vertex_box} outside"
+        );
     }
 
     #[test]

@@ -56,7 +56,8 @@ fn sphere_meets_box(s: &Sphere, b: &Aabb) -> bool {
     nearest <= r2 && r2 <= farthest
 }
 
-/// Sutherland–Hodgman clipping of the polygon to the box.
+/// Sutherland–Hodgman clipping of the region the polygon's inside test
+/// accepts (its [`Polygon::accepted_corners`]) to the box.
 fn polygon_meets_box(p: &Polygon, b: &Aabb) -> bool {
     // The plane must pass through the box: corners on both sides (or on it).
     let (n, offset) = (p.normal(), p.normal().dot(p.vertices()[0]));
@@ -69,7 +70,7 @@ fn polygon_meets_box(p: &Polygon, b: &Aabb) -> bool {
     if !(below && above) {
         return false;
     }
-    let mut poly: Vec<Vec3> = p.vertices().to_vec();
+    let mut poly: Vec<Vec3> = p.accepted_corners().collect();
     let mut next = Vec::with_capacity(poly.len() + 6);
     for axis in 0..3 {
         for (bound, keep_above) in [(b.min[axis], true), (b.max[axis], false)] {
