@@ -3,7 +3,8 @@
 //! silhouette may hold ([`super::culling`]) and whose best hit is not
 //! already nearer than its box nor on the object itself, and of those only
 //! the samples whose own ray enters the object's (grown) box no later than
-//! its best hit (Kay & Kajiya's slab test).
+//! its best hit (Kay & Kajiya's slab test; a polygon's own test, its plane's
+//! `t` cut at the best hit first, is as cheap).
 //!
 //! Invariants: every hit recorded is a real hit of the sample's own ray,
 //! merged by the min-`t` rule (ties to the lower index); a sample leaves the
@@ -267,6 +268,15 @@ impl TileTrace<'_> {
                     self.state.directions[s],
                     Camera::PRIMARY_RANGE,
                 )
+            } else if let Primitive::Polygon(polygon) = candidate.object {
+                // A polygon's own test, cut at the best hit (ties
+                // included), costs no more than a slab test would: the
+                // plane's `t` decides first.
+                self.stats.primary.intersection_tests += 1;
+                self.charge(s, 1, visit.id);
+                let best = self.best[s].map_or(f64::INFINITY, |hit| hit.t.next_up());
+                let range = (Camera::PRIMARY_RANGE.0, best);
+                polygon.intersect_along(self.grid.camera.eye, self.state.directions[s], range)
             } else {
                 // The ray's own interval in the object's box, up to its
                 // best hit (ties included).

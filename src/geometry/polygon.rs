@@ -164,8 +164,15 @@ impl Polygon {
 
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<f64> {
-        let t = self.plane_hit_along(ray.origin, ray.dir, (ray.t_min, ray.t_max))?;
-        let p = ray.at(t);
+        self.intersect_along(ray.origin, ray.dir, (ray.t_min, ray.t_max))
+    }
+
+    /// [`Polygon::intersect`] of the ray from `origin` along `dir` with `t`
+    /// in `range` (no inverse direction needed).
+    #[inline]
+    pub fn intersect_along(&self, origin: Vec3, dir: Vec3, range: (f64, f64)) -> Option<f64> {
+        let t = self.plane_hit_along(origin, dir, range)?;
+        let p = origin + dir * t;
         self.contains_projected(p[self.u_axis], p[self.v_axis])
             .then_some(t)
     }
