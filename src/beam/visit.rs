@@ -3,8 +3,8 @@
 //! silhouette may hold ([`super::culling`]) and whose best hit is not
 //! already nearer than its box nor on the object itself, and of those only
 //! the samples whose own ray enters the object's (grown) box no later than
-//! its best hit (Kay & Kajiya's slab test; a polygon's own test, its plane's
-//! `t` cut at the best hit first, is as cheap).
+//! its best hit (Kay & Kajiya's slab test; a polygon's and a sphere's own
+//! tests, cut at the best hit, are as cheap, and take its place).
 //!
 //! Invariants: every hit recorded is a real hit of the sample's own ray,
 //! merged by the min-`t` rule (ties to the lower index); a sample leaves the
@@ -218,6 +218,17 @@ impl TileTrace<'_> {
         objects.sort_unstable_by_key(|&o| view.rank[o as usize]);
     }
 
+    /// Counts sample `s`'s test by an object's own intersection test (for
+    /// beam `id`) and returns its range: the primary range cut one float
+    /// above the sample's best hit, so that a tie is still found.
+    #[inline]
+    fn own_test_range(&mut self, s: usize, id: u32) -> (f64, f64) {
+        self.stats.primary.intersection_tests += 1;
+        self.charge(s, 1, id);
+        let best = self.best[s].map_or(f64::INFINITY, |hit| hit.t.next_up());
+        (Camera::PRIMARY_RANGE.0, best)
+    }
+
     /// Sample `s`, of tile row `row`, against the visited cell's object
     /// `candidate`: whether `s` stays pending for the cell's later objects
     /// (not once its best hit is nearer than the object's box). `coverage`
@@ -269,14 +280,15 @@ impl TileTrace<'_> {
                     Camera::PRIMARY_RANGE,
                 )
             } else if let Primitive::Polygon(polygon) = candidate.object {
-                // A polygon's own test, cut at the best hit (ties
-                // included), costs no more than a slab test would: the
-                // plane's `t` decides first.
-                self.stats.primary.intersection_tests += 1;
-                self.charge(s, 1, visit.id);
-                let best = self.best[s].map_or(f64::INFINITY, |hit| hit.t.next_up());
-                let range = (Camera::PRIMARY_RANGE.0, best);
+                // A polygon's own test, cut at the best hit, costs no more
+                // than a slab test would: the plane's `t` decides first.
+                let range = self.own_test_range(s, visit.id);
                 polygon.intersect_along(self.grid.camera.eye, self.state.directions[s], range)
+            } else if let Primitive::Sphere(sphere) = candidate.object {
+                // Likewise a sphere's (a cone's costs more, and its long box
+                // is the per-ray depth test its distance cannot be).
+                let range = self.own_test_range(s, visit.id);
+                sphere.intersect_along(self.grid.camera.eye, self.state.directions[s], range)
             } else {
                 // The ray's own interval in the object's box, up to its
                 // best hit (ties included).

@@ -95,7 +95,7 @@ impl Cone {
         let b = 2.0 * (op.dot(dp) - k * r0 * ds);
         let c = op.length_squared() - r0 * r0;
         let roots = solve_quadratic(a, b, c)?;
-        first_root_in_range(roots, ray, |t| {
+        first_root_in_range(roots, (ray.t_min, ray.t_max), |t| {
             let s = os + t * ds;
             (0.0..=self.height).contains(&s) && self.base_radius + k * s >= 0.0
         })

@@ -117,10 +117,10 @@ pub(crate) fn solve_quadratic(a: f64, b: f64, c: f64) -> Option<(f64, f64)> {
 /// also passes `accept`.
 pub(crate) fn first_root_in_range(
     roots: (f64, f64),
-    ray: &Ray,
+    (t_min, t_max): (f64, f64),
     accept: impl Fn(f64) -> bool,
 ) -> Option<f64> {
     [roots.0, roots.1]
         .into_iter()
-        .find(|&t| t > ray.t_min && t < ray.t_max && accept(t))
+        .find(|&t| t > t_min && t < t_max && accept(t))
 }

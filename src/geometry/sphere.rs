@@ -23,11 +23,18 @@ impl Sphere {
 
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<f64> {
-        let oc = ray.origin - self.centre;
-        let b = 2.0 * oc.dot(ray.dir);
+        self.intersect_along(ray.origin, ray.dir, (ray.t_min, ray.t_max))
+    }
+
+    /// [`Sphere::intersect`] of the ray from `origin` along the unit
+    /// vector `dir` with `t` in `range`.
+    #[inline]
+    pub fn intersect_along(&self, origin: Vec3, dir: Vec3, range: (f64, f64)) -> Option<f64> {
+        let oc = origin - self.centre;
+        let b = 2.0 * oc.dot(dir);
         let c = oc.length_squared() - self.radius * self.radius;
         let roots = solve_quadratic(1.0, b, c)?;
-        first_root_in_range(roots, ray, |_| true)
+        first_root_in_range(roots, range, |_| true)
     }
 
     pub fn bounds(&self) -> Aabb {
