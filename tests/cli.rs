@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{failed, octobeam, stderr, stdout, succeeded};
+use common::{failed, octobeam, parse_dump, stderr, stdout, succeeded};
 use octobeam::accel::AccelKind;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -365,31 +365,6 @@ fn missing_file_and_bad_arguments_fail_cleanly() {
     failed(&out, "unwritable output");
     assert!(stderr(&out).contains("cannot write"), "{}", stderr(&out));
     assert!(!png.exists());
-}
-
-/// Parses a hit dump: width, height and (ordinal, t) records.
-fn parse_dump(bytes: &[u8]) -> (u32, u32, Vec<(i32, f32)>) {
-    let newline = bytes
-        .iter()
-        .position(|&b| b == b'\n')
-        .expect("a header line");
-    let header = std::str::from_utf8(&bytes[..newline]).unwrap();
-    let fields: Vec<&str> = header.split(' ').collect();
-    assert_eq!(fields.len(), 3, "{header:?}");
-    assert_eq!(fields[0], "HITS");
-    let (w, h): (u32, u32) = (fields[1].parse().unwrap(), fields[2].parse().unwrap());
-    let body = &bytes[newline + 1..];
-    assert_eq!(body.len(), w as usize * h as usize * 8, "{header}");
-    let records = body
-        .chunks_exact(8)
-        .map(|r| {
-            (
-                i32::from_le_bytes(r[..4].try_into().unwrap()),
-                f32::from_le_bytes(r[4..].try_into().unwrap()),
-            )
-        })
-        .collect();
-    (w, h, records)
 }
 
 #[test]

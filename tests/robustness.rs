@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{failed, octobeam, stderr, stdout, succeeded};
+use common::{failed, octobeam, parse_dump, stderr, stdout, succeeded};
 use octobeam::output::{remove_pending, write_bytes, write_file, write_files_into};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -293,12 +293,8 @@ fn objects_at_the_smallest_sizes_are_handled_exactly_and_smaller_ones_refused() 
         every_method_agrees(scene);
         let dump = dir.join("hits.bin");
         succeeded(&octobeam(&["hits", s(scene), "-o", s(&dump)]), "hits");
-        let bytes = std::fs::read(&dump).unwrap();
-        let records = &bytes[bytes.iter().position(|&b| b == b'\n').unwrap() + 1..];
-        let objects: Vec<i32> = records
-            .chunks(8)
-            .map(|r| i32::from_le_bytes(r[..4].try_into().unwrap()))
-            .collect();
+        let (_, _, records) = parse_dump(&std::fs::read(&dump).unwrap());
+        let objects: Vec<i32> = records.iter().map(|&(object, _)| object).collect();
         assert!(objects.iter().any(|&o| o >= 0), "{}", scene.display());
         objects
     };

@@ -480,10 +480,9 @@ impl Silhouette {
             .iter()
             .map(|&i| polygon.point_over(projected[i]))
             .collect();
-        let magnitude = polygon
-            .vertices()
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs().max_component()));
+        // The coordinates' magnitude of the whole polygon (its box holds
+        // the vertices and the corners its inside test works with).
+        let magnitude = polygon.bounds().magnitude();
         let before = edges.len();
         match Silhouette::convex(
             camera,

@@ -31,6 +31,8 @@
 //! samples that deep. The tests work in a frame where the outline spans 1,
 //! so they hold at every scale and distance from the origin.
 
+use crate::geometry::edge_bands::crosses_all;
+
 /// The margin of the tests, relative to the outline's extent: far above
 /// the rounding of the frame and of the tests' products of differences
 /// (`~1e-16`), far below the margins of the silhouettes that use a piece
@@ -70,12 +72,11 @@ pub fn inner_piece(outline: &[(f64, f64)], max_corners: usize) -> Option<Vec<usi
             .map(|p| ((p.0 - u0) / extent, (p.1 - v0) / extent))
             .collect(),
     );
-    let margin = MARGIN;
     let area = (0..n).fold(0.0, |a, i| {
         let (p, q, _) = outline.edge(i);
         a + p.0 * q.1 - q.0 * p.1
     });
-    if area.abs() <= margin {
+    if area.abs() <= MARGIN {
         return None;
     }
     let side = area.signum();
@@ -83,7 +84,7 @@ pub fn inner_piece(outline: &[(f64, f64)], max_corners: usize) -> Option<Vec<usi
         .filter(|&i| {
             let (a, b, before) = outline.edge((i + n - 1) % n);
             let (_, c, after) = outline.edge(i);
-            orient(a, b, c) * side < -margin * (before + after)
+            orient(a, b, c) * side < -MARGIN * (before + after)
         })
         .collect();
     let all: Vec<usize>;
@@ -93,7 +94,7 @@ pub fn inner_piece(outline: &[(f64, f64)], max_corners: usize) -> Option<Vec<usi
         all = (0..n).collect();
         &all
     };
-    let hull = convex_hull(&outline.points, corners, margin);
+    let hull = convex_hull(&outline.points, corners, MARGIN);
     if hull.len() < 3 {
         return None;
     }
@@ -108,11 +109,11 @@ pub fn inner_piece(outline: &[(f64, f64)], max_corners: usize) -> Option<Vec<usi
     let centre = centroid(&corners.points);
     let deep = (0..corners.points.len()).all(|i| {
         let (c, d, length) = corners.edge(i);
-        orient(c, d, centre) > margin * length
+        orient(c, d, centre) > MARGIN * length
     });
     let mut last = 0;
-    let outside = (0..n).all(|i| apart(outline.edge(i), &corners, margin, &mut last));
-    (deep && outside && surely_inside(&outline, centre, margin)).then_some(piece)
+    let outside = (0..n).all(|i| apart(outline.edge(i), &corners, MARGIN, &mut last));
+    (deep && outside && surely_inside(&outline, centre, MARGIN)).then_some(piece)
 }
 
 /// A closed outline with the length of each edge (from each point to the
@@ -179,19 +180,12 @@ fn apart(
 }
 
 /// Whether `m` lies farther than `margin` from every edge of `outline` and
-/// inside it by the even–odd rule.
+/// inside it by the even–odd rule (the polygons' own crossing test).
 fn surely_inside(outline: &Ring, m: (f64, f64), margin: f64) -> bool {
-    let mut inside = false;
-    for e in 0..outline.points.len() {
+    (0..outline.points.len()).all(|e| {
         let (a, b, _) = outline.edge(e);
-        if squared_distance(m, a, b) <= margin * margin {
-            return false;
-        }
-        if (a.1 > m.1) != (b.1 > m.1) && m.0 < a.0 + (m.1 - a.1) / (b.1 - a.1) * (b.0 - a.0) {
-            inside = !inside;
-        }
-    }
-    inside
+        squared_distance(m, a, b) > margin * margin
+    }) && crosses_all(&outline.points, m.0, m.1)
 }
 
 /// `(b - a) x (c - a)`: positive when `a`, `b`, `c` turn counter-clockwise.
@@ -261,17 +255,6 @@ pub(crate) fn gear(teeth: usize, tip: f64, centre: (f64, f64)) -> Vec<(f64, f64)
 mod tests {
     use super::*;
 
-    /// Whether `p` is inside `outline` by the even–odd rule.
-    fn even_odd(outline: &[(f64, f64)], p: (f64, f64)) -> bool {
-        let n = outline.len();
-        (0..n).fold(false, |inside, i| {
-            let (a, b) = (outline[i], outline[(i + 1) % n]);
-            let crosses =
-                (a.1 > p.1) != (b.1 > p.1) && p.0 < a.0 + (p.1 - a.1) / (b.1 - a.1) * (b.0 - a.0);
-            inside ^ crosses
-        })
-    }
-
     /// Points of the piece, its corners' convex combinations on a lattice.
     fn inside_points(outline: &[(f64, f64)], piece: &[usize]) -> Vec<(f64, f64)> {
         let c = piece
@@ -301,7 +284,7 @@ mod tests {
             assert!(piece.iter().all(|&i| i % 4 == 0 || i % 4 == 3), "{piece:?}");
             assert!(inside_points(&outline, &piece)
                 .iter()
-                .all(|&p| even_odd(&outline, p)));
+                .all(|&p| crosses_all(&outline, p.0, p.1)));
             // The same piece at the extremes of scale.
             for scale in [1e-150, 1e150] {
                 let scaled: Vec<(f64, f64)> =
@@ -319,7 +302,7 @@ mod tests {
         assert_eq!(piece.len(), 8);
         assert!(inside_points(&far, &piece)
             .iter()
-            .all(|&p| even_odd(&far, p)));
+            .all(|&p| crosses_all(&far, p.0, p.1)));
     }
 
     #[test]
@@ -357,7 +340,7 @@ mod tests {
                 assert!(piece.len() <= 8);
                 let points = inside_points(&outline, &piece);
                 assert!(
-                    points.iter().all(|&p| even_odd(&outline, p)),
+                    points.iter().all(|&p| crosses_all(&outline, p.0, p.1)),
                     "{outline:?} {piece:?}"
                 );
             }
