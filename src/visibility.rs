@@ -63,21 +63,29 @@ impl PrimaryVisibility for RayByRay<'_> {
         let (bw, bh) = self.accel.block();
         if (bw, bh) == (1, 1) {
             // The rays made a run at a time before any is traced, so that
-            // their independent square roots and divisions overlap.
+            // their independent square roots and divisions overlap (and
+            // their directions go four at a time where they can).
             let mut cells = tile.cells();
+            let mut points = Vec::with_capacity(RAYS_AT_ONCE);
+            let mut directions = Vec::with_capacity(RAYS_AT_ONCE);
             let mut rays = Vec::with_capacity(RAYS_AT_ONCE);
+            let camera = &grid.camera;
             let mut i = 0;
             loop {
-                rays.clear();
-                rays.extend(
+                points.clear();
+                points.extend(
                     cells
                         .by_ref()
                         .take(RAYS_AT_ONCE)
-                        .map(|(a, b)| grid.ray(a, b)),
+                        .map(|(a, b)| grid.screen_point(a, b)),
                 );
-                if rays.is_empty() {
+                if points.is_empty() {
                     return;
                 }
+                directions.clear();
+                camera.primary_directions_into(&points, &mut directions);
+                rays.clear();
+                rays.extend(directions.iter().map(|&d| camera.primary_ray_along(d)));
                 for ray in &rays {
                     let before = stats.primary;
                     hits[i] = self.accel.intersect(ray, &mut stats.primary);

@@ -86,12 +86,8 @@ impl TileState {
         TILE_STATE.with_borrow_mut(|state| {
             grid.screen_points_into(tile, &mut state.points);
             state.directions.clear();
-            state.directions.extend(
-                state
-                    .points
-                    .iter()
-                    .map(|&(x, y)| grid.camera.primary_direction(x, y)),
-            );
+            grid.camera
+                .primary_directions_into(&state.points, &mut state.directions);
             state.tested.clear();
             state.tested.resize(
                 tile.len(),

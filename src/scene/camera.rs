@@ -8,8 +8,10 @@
 //! perpendicular to the view.
 //!
 //! Invariant: every primary ray of every method is made by
-//! [`Camera::primary_ray`], so the same screen point gives the same ray to
-//! the bit wherever it is traced.
+//! [`Camera::primary_ray`], or along a direction of its batch
+//! ([`Camera::primary_directions_into`], four at a time with AVX, the same
+//! operations in the same order), so the same screen point gives the same
+//! ray to the bit wherever it is traced.
 
 use crate::math::{Ray, Vec3};
 use crate::scene::View;
@@ -114,6 +116,21 @@ impl Camera {
         self.direction(x, y).normalize()
     }
 
+    /// [`Camera::primary_direction`] of each of `points`, appended to
+    /// `out`: four at a time with AVX where the processor has it, in the
+    /// same operations and order (no fused multiply-add), so the same
+    /// directions to the bit; their square roots and divisions, the cost
+    /// of a direction, take about half the time.
+    pub fn primary_directions_into(&self, points: &[(f64, f64)], out: &mut Vec<Vec3>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor has AVX.
+            unsafe { avx::directions(self, points, out) };
+            return;
+        }
+        out.extend(points.iter().map(|&(x, y)| self.primary_direction(x, y)));
+    }
+
     /// The primary ray along the unit vector `dir` (a
     /// [`Camera::primary_direction`]).
     pub fn primary_ray_along(&self, dir: Vec3) -> Ray {
@@ -128,6 +145,72 @@ impl Camera {
     pub fn project_direction(&self, dir: Vec3) -> Option<(f64, f64)> {
         let depth = dir.dot(self.forward);
         (depth > 0.0).then(|| (dir.dot(self.right) / depth, dir.dot(self.up) / depth))
+    }
+}
+
+/// [`Camera::primary_direction`] with AVX, four lanes at a time, in its
+/// own operations and order. (No intrinsics in closures: those would not
+/// inherit AVX, and the intrinsics would not inline.)
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::Camera;
+    use crate::math::Vec3;
+    use std::arch::x86_64::*;
+
+    /// [`Camera::primary_directions_into`].
+    ///
+    /// # Safety
+    /// The processor has AVX.
+    #[target_feature(enable = "avx")]
+    pub unsafe fn directions(camera: &Camera, points: &[(f64, f64)], out: &mut Vec<Vec3>) {
+        let (f, r, u) = (camera.forward, camera.right, camera.up);
+        let (fx, fy, fz) = (
+            _mm256_set1_pd(f.x),
+            _mm256_set1_pd(f.y),
+            _mm256_set1_pd(f.z),
+        );
+        let (rx, ry, rz) = (
+            _mm256_set1_pd(r.x),
+            _mm256_set1_pd(r.y),
+            _mm256_set1_pd(r.z),
+        );
+        let (ux, uy, uz) = (
+            _mm256_set1_pd(u.x),
+            _mm256_set1_pd(u.y),
+            _mm256_set1_pd(u.z),
+        );
+        out.reserve(points.len());
+        let mut quads = points.chunks_exact(4);
+        let mut unit = [[0.0; 4]; 3];
+        for q in &mut quads {
+            let x = _mm256_set_pd(q[3].0, q[2].0, q[1].0, q[0].0);
+            let y = _mm256_set_pd(q[3].1, q[2].1, q[1].1, q[0].1);
+            // Camera::direction: (forward + right x) + up y.
+            let dx = _mm256_add_pd(
+                _mm256_add_pd(fx, _mm256_mul_pd(rx, x)),
+                _mm256_mul_pd(ux, y),
+            );
+            let dy = _mm256_add_pd(
+                _mm256_add_pd(fy, _mm256_mul_pd(ry, x)),
+                _mm256_mul_pd(uy, y),
+            );
+            let dz = _mm256_add_pd(
+                _mm256_add_pd(fz, _mm256_mul_pd(rz, x)),
+                _mm256_mul_pd(uz, y),
+            );
+            // Vec3::normalize: each component over sqrt((x x + y y) + z z).
+            let squares = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                _mm256_mul_pd(dz, dz),
+            );
+            let length = _mm256_sqrt_pd(squares);
+            _mm256_storeu_pd(unit[0].as_mut_ptr(), _mm256_div_pd(dx, length));
+            _mm256_storeu_pd(unit[1].as_mut_ptr(), _mm256_div_pd(dy, length));
+            _mm256_storeu_pd(unit[2].as_mut_ptr(), _mm256_div_pd(dz, length));
+            out.extend((0..4).map(|i| Vec3::new(unit[0][i], unit[1][i], unit[2][i])));
+        }
+        let rest = quads.remainder().iter();
+        out.extend(rest.map(|&(x, y)| camera.primary_direction(x, y)));
     }
 }
 
@@ -166,6 +249,37 @@ mod tests {
                 close(c.right, unit.right) && close(c.up, unit.up),
                 "{apart} {up}"
             );
+        }
+    }
+
+    /// The batch gives each point's own direction to the bit (four lanes
+    /// at a time where the processor has AVX): random cameras and points,
+    /// points at extreme scales, every remainder of a run of four.
+    #[test]
+    fn directions_in_a_batch_are_each_points_own() {
+        let mut random = crate::random::SplitMix64(17);
+        let mut unit = || 2.0 * random.unit() - 1.0;
+        let mut directions = Vec::new();
+        for case in 0..200 {
+            let mut v = view(640, 480);
+            v.at = Vec3::new(unit(), unit(), unit());
+            v.up = Vec3::new(unit(), unit(), unit());
+            v.angle_degrees = 1.0 + 178.0 * (0.5 + unit() / 2.0);
+            let Ok(camera) = Camera::from_view(&v) else {
+                continue;
+            };
+            let scale = [1.0, 1e-300, 1e-160, 1e150, 1e300][case % 5];
+            let points: Vec<(f64, f64)> = (0..case % 23)
+                .map(|_| (scale * unit(), scale * unit()))
+                .collect();
+            directions.clear();
+            camera.primary_directions_into(&points, &mut directions);
+            assert_eq!(directions.len(), points.len());
+            for (&(x, y), d) in points.iter().zip(&directions) {
+                let own = camera.primary_direction(x, y);
+                let bits = |v: Vec3| [v.x, v.y, v.z].map(f64::to_bits);
+                assert_eq!(bits(*d), bits(own), "case {case} point {x} {y}");
+            }
         }
     }
 
