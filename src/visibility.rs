@@ -13,6 +13,7 @@
 //! equals `accel.intersect(grid.ray(a, b))` of brute force.
 
 use crate::accel::{Accelerator, Hit};
+use crate::math::{Ray, Vec3};
 use crate::sampling::{SampleGrid, Tile};
 use crate::stats::TraceStats;
 
@@ -46,6 +47,31 @@ pub trait PrimaryVisibility: Sync {
 /// Primary rays made together before they are traced one by one.
 const RAYS_AT_ONCE: usize = 16;
 
+/// Room for the primary rays of a run of samples.
+#[derive(Default)]
+struct RayBatch {
+    points: Vec<(f64, f64)>,
+    directions: Vec<Vec3>,
+    rays: Vec<Ray>,
+}
+
+impl RayBatch {
+    /// The primary rays of the samples in `cells` (lattice positions), their
+    /// directions made together ([`crate::scene::Camera::primary_directions_into`]).
+    fn make(&mut self, grid: &SampleGrid, cells: impl Iterator<Item = (u32, u32)>) -> &[Ray] {
+        self.points.clear();
+        self.points
+            .extend(cells.map(|(a, b)| grid.screen_point(a, b)));
+        self.directions.clear();
+        let camera = &grid.camera;
+        camera.primary_directions_into(&self.points, &mut self.directions);
+        self.rays.clear();
+        let rays = self.directions.iter().map(|&d| camera.primary_ray_along(d));
+        self.rays.extend(rays);
+        &self.rays
+    }
+}
+
 /// Primary visibility one ray at a time through an accelerator.
 pub struct RayByRay<'a> {
     pub accel: &'a dyn Accelerator,
@@ -63,30 +89,16 @@ impl PrimaryVisibility for RayByRay<'_> {
         let (bw, bh) = self.accel.block();
         if (bw, bh) == (1, 1) {
             // The rays made a run at a time before any is traced, so that
-            // their independent square roots and divisions overlap (and
-            // their directions go four at a time where they can).
+            // their independent square roots and divisions overlap.
             let mut cells = tile.cells();
-            let mut points = Vec::with_capacity(RAYS_AT_ONCE);
-            let mut directions = Vec::with_capacity(RAYS_AT_ONCE);
-            let mut rays = Vec::with_capacity(RAYS_AT_ONCE);
-            let camera = &grid.camera;
+            let mut batch = RayBatch::default();
             let mut i = 0;
             loop {
-                points.clear();
-                points.extend(
-                    cells
-                        .by_ref()
-                        .take(RAYS_AT_ONCE)
-                        .map(|(a, b)| grid.screen_point(a, b)),
-                );
-                if points.is_empty() {
+                let rays = batch.make(grid, cells.by_ref().take(RAYS_AT_ONCE));
+                if rays.is_empty() {
                     return;
                 }
-                directions.clear();
-                camera.primary_directions_into(&points, &mut directions);
-                rays.clear();
-                rays.extend(directions.iter().map(|&d| camera.primary_ray_along(d)));
-                for ray in &rays {
+                for ray in rays {
                     let before = stats.primary;
                     hits[i] = self.accel.intersect(ray, &mut stats.primary);
                     if let Some(traces) = traces.as_deref_mut() {
@@ -99,7 +111,7 @@ impl PrimaryVisibility for RayByRay<'_> {
         // Blocks of bw x bh samples (smaller at the tile's edges), each
         // sample's cost its share of its block's.
         let mut cells = Vec::with_capacity((bw * bh) as usize);
-        let mut rays = Vec::with_capacity((bw * bh) as usize);
+        let mut batch = RayBatch::default();
         let mut block_hits = vec![None; (bw * bh) as usize];
         for b0 in (tile.b0..tile.b1).step_by(bh as usize) {
             for a0 in (tile.a0..tile.a1).step_by(bw as usize) {
@@ -108,11 +120,10 @@ impl PrimaryVisibility for RayByRay<'_> {
                     (b0..(b0 + bh).min(tile.b1))
                         .flat_map(|b| (a0..(a0 + bw).min(tile.a1)).map(move |a| (a, b))),
                 );
-                rays.clear();
-                rays.extend(cells.iter().map(|&(a, b)| grid.ray(a, b)));
+                let rays = batch.make(grid, cells.iter().copied());
                 let before = stats.primary.work();
                 let out = &mut block_hits[..cells.len()];
-                self.accel.intersect_block(&rays, out, &mut stats.primary);
+                self.accel.intersect_block(rays, out, &mut stats.primary);
                 let cost = (stats.primary.work() - before) / cells.len() as u64;
                 for (&(a, b), hit) in cells.iter().zip(out.iter()) {
                     let slot = tile.slot(a, b);
