@@ -549,6 +549,12 @@ impl Silhouette {
             *v = corner - camera.eye;
         }
         let from_eye = &from_eye[..n];
+        // The corners' distances from the eye, each taken once.
+        let mut distances = [0.0; MAX_SILHOUETTE_EDGES];
+        for (d, v) in distances.iter_mut().zip(from_eye) {
+            *d = v.length();
+        }
+        let distances = &distances[..n];
         let centroid = from_eye.iter().fold(Vec3::ZERO, |acc, &v| acc + v) * (1.0 / n as f64);
         let mut planes = [Vec3::ZERO; MAX_SILHOUETTE_EDGES];
         let mut count = 0;
@@ -557,7 +563,7 @@ impl Silhouette {
             let (a, b) = (from_eye[i], from_eye[(i + 1) % n]);
             let normal = a.cross(b);
             let length = normal.length();
-            if length.is_nan() || length <= 1e-6 * a.length() * b.length() {
+            if length.is_nan() || length <= 1e-6 * distances[i] * distances[(i + 1) % n] {
                 continue;
             }
             let normal = normal * (1.0 / length);
@@ -575,7 +581,8 @@ impl Silhouette {
         let holds_corners = planes.iter().all(|normal| {
             from_eye
                 .iter()
-                .all(|&v| normal.dot(v) >= -1e-12 * v.length())
+                .zip(distances)
+                .all(|(&v, &d)| normal.dot(v) >= -1e-12 * d)
         });
         if planes.is_empty() || !holds_corners {
             return Silhouette::Unknown;
@@ -600,7 +607,7 @@ impl Silhouette {
             .fold(magnitude(camera.eye).max(polygon_coordinates), |m, &v| {
                 m.max(magnitude(v))
             });
-        let far = from_eye.iter().fold(0.0f64, |m, v| m.max(v.length()));
+        let far = distances.iter().fold(0.0f64, |m, &d| m.max(d));
         let mu = 1e-9 * (coordinates + far) / plane_distance.min(near);
         let inner =
             if accepted != Accepted::Part && planes.len() == n && plane_distance > 0.0 && mu < 1e-2
@@ -869,8 +876,21 @@ fn slack(lo: Point, hi: Point) -> f64 {
 /// direction from the eye, to the bit: a corner's dot product with a camera
 /// axis is the sum, in [`Vec3::dot`]'s order, of one of two products per
 /// coordinate, and those six products per camera axis (and the four sums
-/// of the first two coordinates) are computed once for all eight corners.
+/// of the first two coordinates) are computed once for all eight corners;
+/// four corners at a time with AVX where the processor has it
+/// ([`avx::screen_rectangle`], the same operations: the same rectangle to
+/// the bit).
 fn screen_rectangle(camera: &Camera, bounds: &Aabb, longest: f64) -> ScreenRectangle {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor has AVX.
+        return unsafe { avx::screen_rectangle(camera, bounds, longest) };
+    }
+    corners_rectangle(camera, bounds, longest)
+}
+
+/// [`screen_rectangle`] corner by corner.
+fn corners_rectangle(camera: &Camera, bounds: &Aabb, longest: f64) -> ScreenRectangle {
     let (near, far) = (bounds.min - camera.eye, bounds.max - camera.eye);
     // Corner `i` takes the upper bound on axis `k` where bit `k` of `i` is set.
     let dots = |axis: Vec3| -> [f64; 8] {
@@ -936,6 +956,103 @@ fn cut_at_eye(
     // corners' products, over `cut`.
     let magnitude = right.iter().chain(&up).fold(0.0f64, |m, v| m.max(v.abs()));
     ScreenRectangle::around(min, max, slack(min, max) + 1e-9 * magnitude / cut)
+}
+
+/// [`screen_rectangle`] with AVX: the eight corners in two vectors of four
+/// (the lower and the upper `z`; lane `i` takes the upper `x` where bit 0
+/// of `i` is set, the upper `y` where bit 1 is), each product and sum the
+/// scalar one. (No intrinsics in closures: those would not inherit AVX,
+/// and the intrinsics would not inline.)
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::{corners_rectangle, cut_at_eye, slack, Camera, ScreenRectangle};
+    use crate::math::{Aabb, Vec3};
+    use std::arch::x86_64::*;
+
+    /// The eight corners' dot products with `axis`, from the corners'
+    /// coordinates relative to the eye: `x` and `y` in their lanes, `z`
+    /// lower and upper.
+    #[inline(always)]
+    unsafe fn dots(x: __m256d, y: __m256d, z: (f64, f64), axis: Vec3) -> [__m256d; 2] {
+        let xy = _mm256_add_pd(
+            _mm256_mul_pd(x, _mm256_set1_pd(axis.x)),
+            _mm256_mul_pd(y, _mm256_set1_pd(axis.y)),
+        );
+        [
+            _mm256_add_pd(xy, _mm256_set1_pd(z.0 * axis.z)),
+            _mm256_add_pd(xy, _mm256_set1_pd(z.1 * axis.z)),
+        ]
+    }
+
+    #[inline(always)]
+    unsafe fn lanes(v: [__m256d; 2]) -> [f64; 8] {
+        let mut out = [0.0; 8];
+        _mm256_storeu_pd(out.as_mut_ptr(), v[0]);
+        _mm256_storeu_pd(out.as_mut_ptr().add(4), v[1]);
+        out
+    }
+
+    /// The least and the greatest of four lanes.
+    #[inline(always)]
+    unsafe fn extremes(v: __m256d, w: __m256d) -> (f64, f64) {
+        let (low, high) = (_mm256_min_pd(v, w), _mm256_max_pd(v, w));
+        let low = _mm_min_pd(_mm256_castpd256_pd128(low), _mm256_extractf128_pd(low, 1));
+        let high = _mm_max_pd(_mm256_castpd256_pd128(high), _mm256_extractf128_pd(high, 1));
+        (
+            _mm_cvtsd_f64(_mm_min_sd(low, _mm_unpackhi_pd(low, low))),
+            _mm_cvtsd_f64(_mm_max_sd(high, _mm_unpackhi_pd(high, high))),
+        )
+    }
+
+    /// [`super::screen_rectangle`].
+    ///
+    /// # Safety
+    /// The processor has AVX.
+    #[target_feature(enable = "avx")]
+    pub unsafe fn screen_rectangle(
+        camera: &Camera,
+        bounds: &Aabb,
+        longest: f64,
+    ) -> ScreenRectangle {
+        let (near, far) = (bounds.min - camera.eye, bounds.max - camera.eye);
+        let x = _mm256_set_pd(far.x, near.x, far.x, near.x);
+        let y = _mm256_set_pd(far.y, far.y, near.y, near.y);
+        let z = (near.z, far.z);
+        let depth = dots(x, y, z, camera.forward);
+        let (right, up) = (dots(x, y, z, camera.right), dots(x, y, z, camera.up));
+        let zero = _mm256_setzero_pd();
+        let ahead = _mm256_movemask_pd(_mm256_cmp_pd(depth[0], zero, _CMP_GT_OQ))
+            & _mm256_movemask_pd(_mm256_cmp_pd(depth[1], zero, _CMP_GT_OQ));
+        if ahead != 0b1111 {
+            return cut_at_eye(
+                camera,
+                bounds,
+                longest,
+                [lanes(depth), lanes(right), lanes(up)],
+            );
+        }
+        let xs = [
+            _mm256_div_pd(right[0], depth[0]),
+            _mm256_div_pd(right[1], depth[1]),
+        ];
+        let ys = [
+            _mm256_div_pd(up[0], depth[0]),
+            _mm256_div_pd(up[1], depth[1]),
+        ];
+        // A NaN (from infinite products) is skipped by the scalar minimum
+        // and maximum, not by these: that rare box goes corner by corner.
+        let unordered = _mm256_or_pd(
+            _mm256_cmp_pd(xs[0], xs[1], _CMP_UNORD_Q),
+            _mm256_cmp_pd(ys[0], ys[1], _CMP_UNORD_Q),
+        );
+        if _mm256_movemask_pd(unordered) != 0 {
+            return corners_rectangle(camera, bounds, longest);
+        }
+        let (x_min, x_max) = extremes(xs[0], xs[1]);
+        let (y_min, y_max) = extremes(ys[0], ys[1]);
+        let (min, max) = ((x_min, y_min), (x_max, y_max));
+        ScreenRectangle::around(min, max, slack(min, max))
+    }
 }
 
 #[cfg(test)]
@@ -1137,6 +1254,41 @@ mod tests {
 
     /// A 32x32 camera from `from` towards `at`, random up and angle; `None`
     /// if degenerate.
+    /// AVX's rectangles are the corner-by-corner ones to the bit: boxes
+    /// in front, flat, reaching the eye plane or huge enough for infinite
+    /// products, at scales from 1e-150 to 1e150.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn screen_rectangles_with_avx_are_the_corner_by_corner_ones() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let mut rng = SplitMix64(43);
+        let mut boxes = 0;
+        while boxes < 20_000 {
+            let scale = [1.0, 1e-150, 1e150, 1e300][rng.below(4)];
+            let (from, at) = (rng.in_cube(4.0) * scale, rng.in_cube(1.0) * scale);
+            let Some(camera) = random_camera(from, at, &mut rng) else {
+                continue;
+            };
+            let longest = longest_direction(&camera);
+            for _ in 0..100 {
+                let (a, mut b) = (rng.in_cube(3.0) * scale, rng.in_cube(3.0) * scale);
+                if rng.below(8) == 0 {
+                    b.z = a.z;
+                }
+                let bounds = Aabb::new(a.min(b), a.max(b));
+                let bits =
+                    |r: ScreenRectangle| [r.min.0, r.min.1, r.max.0, r.max.1].map(f64::to_bits);
+                // SAFETY: the processor has AVX.
+                let avx = unsafe { avx::screen_rectangle(&camera, &bounds, longest) };
+                let expected = corners_rectangle(&camera, &bounds, longest);
+                assert_eq!(bits(avx), bits(expected), "{bounds:?} {camera:?}");
+                boxes += 1;
+            }
+        }
+    }
+
     fn random_camera(from: Vec3, at: Vec3, rng: &mut SplitMix64) -> Option<Camera> {
         let view = View {
             from,
