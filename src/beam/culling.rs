@@ -556,6 +556,7 @@ impl Silhouette {
         }
         let distances = &distances[..n];
         let centroid = from_eye.iter().fold(Vec3::ZERO, |acc, &v| acc + v) * (1.0 / n as f64);
+        let centroid_distance = centroid.length();
         let mut planes = [Vec3::ZERO; MAX_SILHOUETTE_EDGES];
         let mut count = 0;
         let mut side = 0.0;
@@ -571,7 +572,7 @@ impl Silhouette {
             if side == 0.0 {
                 side = centre_side.signum();
             }
-            if centre_side * side <= 1e-9 * centroid.length() {
+            if centre_side * side <= 1e-9 * centroid_distance {
                 return Silhouette::Unknown;
             }
             planes[count] = normal * side;
