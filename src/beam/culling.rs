@@ -985,6 +985,7 @@ mod avx {
         ]
     }
 
+    /// The eight corners' values of two vectors, corner `i` at `i`.
     #[inline(always)]
     unsafe fn lanes(v: [__m256d; 2]) -> [f64; 8] {
         let mut out = [0.0; 8];
@@ -993,7 +994,7 @@ mod avx {
         out
     }
 
-    /// The least and the greatest of four lanes.
+    /// The least and the greatest of the eight lanes of two vectors.
     #[inline(always)]
     unsafe fn extremes(v: __m256d, w: __m256d) -> (f64, f64) {
         let (low, high) = (_mm256_min_pd(v, w), _mm256_max_pd(v, w));
@@ -1042,6 +1043,8 @@ mod avx {
         ];
         // A NaN (from infinite products) is skipped by the scalar minimum
         // and maximum, not by these: that rare box goes corner by corner.
+        // Otherwise only the sign of a zero extreme may differ from the
+        // scalar fold's, which growing by the slack (at least 1e-9) erases.
         let unordered = _mm256_or_pd(
             _mm256_cmp_pd(xs[0], xs[1], _CMP_UNORD_Q),
             _mm256_cmp_pd(ys[0], ys[1], _CMP_UNORD_Q),
@@ -1253,11 +1256,10 @@ mod tests {
         Some((camera, culling))
     }
 
-    /// A 32x32 camera from `from` towards `at`, random up and angle; `None`
-    /// if degenerate.
     /// AVX's rectangles are the corner-by-corner ones to the bit: boxes
-    /// in front, flat, reaching the eye plane or huge enough for infinite
-    /// products, at scales from 1e-150 to 1e150.
+    /// in front, flat, reaching the eye plane, at scales from 1e-150 to
+    /// 1e300, and near the largest floats, where products and sums
+    /// overflow and a corner's projection is NaN (the scalar path's).
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn screen_rectangles_with_avx_are_the_corner_by_corner_ones() {
@@ -1265,20 +1267,45 @@ mod tests {
             return;
         }
         let mut rng = SplitMix64(43);
-        let mut boxes = 0;
+        let (mut boxes, mut nan_corners) = (0, 0);
         while boxes < 20_000 {
-            let scale = [1.0, 1e-150, 1e150, 1e300][rng.below(4)];
-            let (from, at) = (rng.in_cube(4.0) * scale, rng.in_cube(1.0) * scale);
+            let (scale, reach) = [
+                (1.0, 3.0),
+                (1e-150, 3.0),
+                (1e150, 3.0),
+                (1e300, 3.0),
+                (1e308, 1.7),
+            ][rng.below(5)];
+            let (from, at) = (rng.in_cube(1.0) * scale, rng.in_cube(1.0) * scale);
             let Some(camera) = random_camera(from, at, &mut rng) else {
                 continue;
             };
             let longest = longest_direction(&camera);
             for _ in 0..100 {
-                let (a, mut b) = (rng.in_cube(3.0) * scale, rng.in_cube(3.0) * scale);
+                let (a, mut b) = (rng.in_cube(reach) * scale, rng.in_cube(reach) * scale);
                 if rng.below(8) == 0 {
                     b.z = a.z;
                 }
                 let bounds = Aabb::new(a.min(b), a.max(b));
+                let corners = (0..8).map(|i: usize| {
+                    let pick = |k: usize| {
+                        if i & 1 << k != 0 {
+                            bounds.max[k]
+                        } else {
+                            bounds.min[k]
+                        }
+                    };
+                    Vec3::new(pick(0), pick(1), pick(2)) - camera.eye
+                });
+                let ahead = corners.clone().all(|d| camera.forward.dot(d) > 0.0);
+                nan_corners += usize::from(
+                    ahead
+                        && corners.clone().any(|d| {
+                            let depth = camera.forward.dot(d);
+                            (camera.right.dot(d) / depth).is_nan()
+                                || (camera.up.dot(d) / depth).is_nan()
+                        }),
+                );
                 let bits =
                     |r: ScreenRectangle| [r.min.0, r.min.1, r.max.0, r.max.1].map(f64::to_bits);
                 // SAFETY: the processor has AVX.
@@ -1288,8 +1315,11 @@ mod tests {
                 boxes += 1;
             }
         }
+        assert!(nan_corners > 20, "{nan_corners} boxes with a NaN corner");
     }
 
+    /// A 32x32 camera from `from` towards `at`, random up and angle; `None`
+    /// if degenerate.
     fn random_camera(from: Vec3, at: Vec3, rng: &mut SplitMix64) -> Option<Camera> {
         let view = View {
             from,

@@ -8,8 +8,8 @@
 //! perpendicular to the view.
 //!
 //! Invariant: every primary ray of every method is made by
-//! [`Camera::primary_ray`], or along a direction of its batch
-//! ([`Camera::primary_directions_into`], four at a time with AVX, the same
+//! [`Camera::primary_ray_along`] from [`Camera::primary_direction`], or
+//! from a direction of [`Camera::primary_directions_into`] (AVX: the same
 //! operations in the same order), so the same screen point gives the same
 //! ray to the bit wherever it is traced.
 
@@ -273,7 +273,14 @@ mod tests {
                 .map(|_| (scale * unit(), scale * unit()))
                 .collect();
             directions.clear();
-            camera.primary_directions_into(&points, &mut directions);
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: the processor has AVX.
+                unsafe { avx::directions(&camera, &points, &mut directions) };
+            }
+            if directions.is_empty() {
+                camera.primary_directions_into(&points, &mut directions);
+            }
             assert_eq!(directions.len(), points.len());
             for (&(x, y), d) in points.iter().zip(&directions) {
                 let own = camera.primary_direction(x, y);
