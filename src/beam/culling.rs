@@ -59,11 +59,12 @@ pub struct CameraView {
     /// Each object's place in the order of `near`, ties by index: the
     /// order of every cell's list in `by_distance`.
     pub rank: Vec<u32>,
-    /// The screen rectangle of every octree node's box grown by the
-    /// octree's margin: a ray through a point outside it does not pass
-    /// through the node. A leaf of one object has that object's rectangle
-    /// instead (a ray through a point outside it meets none of the leaf's
-    /// objects), an empty leaf [`ScreenRectangle::NOTHING`].
+    /// The screen rectangle of every interior octree node's box grown by
+    /// the octree's margin: a ray through a point outside it does not pass
+    /// through the node. A leaf has the union of its objects' rectangles
+    /// cut to its parent's (an empty leaf [`ScreenRectangle::NOTHING`]): a
+    /// ray through a point outside it meets none of the leaf's objects
+    /// where it passes through the leaf.
     pub node_rectangles: Vec<ScreenRectangle>,
 }
 
@@ -136,16 +137,19 @@ impl CameraView {
                 }
             })
             .collect();
-        let node_rectangles = tree
-            .nodes
-            .iter()
-            .zip(0..)
-            .map(|(node, id)| match (node.is_leaf(), tree.objects(id)) {
-                (true, []) => ScreenRectangle::NOTHING,
-                (true, &[o]) => rectangles[o as usize],
-                _ => screen_rectangle(camera, &node.bounds.expanded(tree.margin), longest),
-            })
-            .collect();
+        let mut node_rectangles: Vec<ScreenRectangle> = Vec::with_capacity(tree.nodes.len());
+        for (node, id) in tree.nodes.iter().zip(0..) {
+            let rectangle = if node.is_leaf() {
+                let objects = tree.objects(id).iter().map(|&o| rectangles[o as usize]);
+                let within = node_rectangles.get(node.parent as usize);
+                objects
+                    .fold(ScreenRectangle::NOTHING, ScreenRectangle::union)
+                    .within(within.copied().unwrap_or(ScreenRectangle::EVERYTHING))
+            } else {
+                screen_rectangle(camera, &node.bounds.expanded(tree.margin), longest)
+            };
+            node_rectangles.push(rectangle);
+        }
         CameraView {
             camera: camera.clone(),
             rectangles,
@@ -803,6 +807,22 @@ pub struct ScreenRectangle {
 }
 
 impl ScreenRectangle {
+    /// The smallest rectangle holding both.
+    fn union(self, other: ScreenRectangle) -> ScreenRectangle {
+        ScreenRectangle {
+            min: (self.min.0.min(other.min.0), self.min.1.min(other.min.1)),
+            max: (self.max.0.max(other.max.0), self.max.1.max(other.max.1)),
+        }
+    }
+
+    /// The part of it within `other`.
+    fn within(self, other: ScreenRectangle) -> ScreenRectangle {
+        ScreenRectangle {
+            min: (self.min.0.max(other.min.0), self.min.1.max(other.min.1)),
+            max: (self.max.0.min(other.max.0), self.max.1.min(other.max.1)),
+        }
+    }
+
     /// Holds no point.
     const NOTHING: ScreenRectangle = ScreenRectangle {
         min: (f64::INFINITY, f64::INFINITY),
