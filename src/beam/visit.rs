@@ -38,7 +38,8 @@ struct Visit {
 }
 
 /// One of the visited cell's objects: its index, shape, the distance of
-/// its box from the eye, and the box grown for slab tests of its rays.
+/// its box from the eye, and the box grown for slab tests of its rays (a
+/// cone's only: spheres and polygons take their own tests instead).
 struct Candidate<'a> {
     index: u32,
     object: &'a Primitive,
@@ -124,11 +125,17 @@ impl TileTrace<'_> {
             ) else {
                 continue;
             };
+            let object = &tracer.objects[o as usize];
             let candidate = Candidate {
                 index: o,
-                object: &tracer.objects[o as usize],
+                object,
                 near: view.near[o as usize],
-                slab_box: slab_box(&tree.object_bounds[o as usize], eye, tree.margin),
+                slab_box: match object {
+                    Primitive::Cone(_) => {
+                        slab_box(&tree.object_bounds[o as usize], eye, tree.margin)
+                    }
+                    _ => Aabb::EMPTY,
+                },
             };
             let Some((first, last)) = pending.held_rows_in(rows) else {
                 continue;
