@@ -214,7 +214,7 @@ impl EdgeBands {
 }
 
 /// Most cells per vertex of the outline.
-pub const CELLS_PER_VERTEX: usize = 8;
+pub const CELLS_PER_VERTEX: usize = 32;
 
 /// Most cells of one outline.
 const MAX_CELLS: usize = 1 << 20;
@@ -302,18 +302,28 @@ impl CellClasses {
             }
             prev = cur;
         }
+        // A run of cells in a row that no edge crosses has one class: the
+        // segment between two of their centres crosses no edge (an edge
+        // crossing it would mark a cell of the run crossed), so it joins
+        // points of one parity, which the crossing test computes exactly at
+        // each centre. So the first cell of each run is tested for all.
         for row in 0..rows {
             let v = v_min + (row as f64 + 0.5) * cell_height;
+            let mut run_class = None;
             for column in 0..columns {
                 let cell = &mut grid.class[row * columns + column];
-                if *cell != CROSSED {
+                if *cell == CROSSED {
+                    run_class = None;
+                    continue;
+                }
+                *cell = *run_class.get_or_insert_with(|| {
                     let u = u_min + (column as f64 + 0.5) * cell_width;
-                    *cell = if bands.band_contains(points, u, v) {
+                    if bands.band_contains(points, u, v) {
                         INSIDE
                     } else {
                         OUTSIDE
-                    };
-                }
+                    }
+                });
             }
         }
         grid
@@ -372,6 +382,19 @@ mod tests {
         }
         let Some(bands) = bands else { return };
         assert!(bands.references() <= REFERENCES_PER_EDGE * points.len());
+        // Each classified cell holds the crossing test's answer at its own
+        // centre (classes are copied along runs of cells no edge crosses).
+        let cells = &bands.cells;
+        let (cell_width, cell_height) = (1.0 / cells.u_scale, 1.0 / cells.v_scale);
+        for (i, &class) in cells.class.iter().enumerate() {
+            let (row, column) = (i / cells.columns, i % cells.columns);
+            let u = cells.u_min + (column as f64 + 0.5) * cell_width;
+            let v = cells.v_min + (row as f64 + 0.5) * cell_height;
+            if class != CROSSED {
+                let inside = bands.band_contains(points, u, v);
+                assert_eq!(class == INSIDE, inside, "{what}: cell {column},{row}");
+            }
+        }
         for &(u, v) in queries {
             assert_eq!(
                 bands.contains(points, u, v),
