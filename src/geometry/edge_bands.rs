@@ -19,7 +19,8 @@
 //!
 //! *Cells*: a grid over the outline's box, grown by a margin `m` of
 //! [`CELL_MARGIN`] times the largest coordinate `C`; a cell no edge comes
-//! within `m` of is classified by the crossing test at its centre. A point
+//! within `m` of is classified by the crossing test at its centre (a row's
+//! run of such cells all at once, by its first: no edge separates them). A point
 //! in such a cell (or off the grid) lies at least `m` minus the rounding of
 //! its cell's index (`~eps C`) from every edge, so each edge's computed
 //! abscissa at the point's `v` (rounded by at most `4 eps C`: three
