@@ -7,13 +7,13 @@
 # paper scenes, at 640x480 and 1280x1024 with 1 spp (medians of 3), then at
 # 1280x1024 with 16 spp the default against bvh-wide, the fastest
 # ray-by-ray method (one run each). Writes docs/bench/beam-all/. Build with
-# the `embree` feature (Debian's libembree-dev). About six minutes on two
-# cores.
+# the `embree` feature (Debian's libembree-dev). About two minutes on two
+# cores (at aef6c6f).
 #
 # BALLS6: an NFF file of SPD's balls at size 6 (597,871 spheres, 25 MB; not
 # shipped in scenes/, generate it with SPD's `balls -s 6 -r 1` as
 # scenes/README.md says), linked as scenes/balls-6.nff (ignored by git) and
-# run after the others when set (about five minutes more).
+# run after the others when set (about one minute more).
 set -euo pipefail
 # shellcheck source=docs/bench/balls6.sh
 source "$(dirname "$0")/balls6.sh"

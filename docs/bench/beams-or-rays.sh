@@ -6,12 +6,12 @@
 # small images of the scenes of scenes/ and on balls-5 and teapot-24 from
 # 480x360 to 1280x1024; then whole renders (depth 5, build included) of
 # balls-5 and teapot-24 at 640x480, where the rule picks rays. Writes
-# docs/bench/beams-or-rays/ with summary.md. About three minutes on two
-# cores.
+# docs/bench/beams-or-rays/ with summary.md. About one minute on two
+# cores (at aef6c6f).
 #
 # BALLS6: balls-6 as in beam-all.sh (docs/bench/balls6.sh), when set also
 # measured from 640x480 to 1920x1536, at 640x480 with 16 spp, and in the
-# whole renders (about four minutes more).
+# whole renders (about one minute more).
 set -euo pipefail
 # shellcheck source=docs/bench/balls6.sh
 source "$(dirname "$0")/balls6.sh"

@@ -11,7 +11,7 @@
 #   single-primary     bvh-wide against Embree's single rays (packet 1):
 #   single-shadow      primary visibility, and depth-1 renders (the shading
 #                      phase is the shadow rays), 1280x1024
-# About 12 minutes on two cores (at 834f60d); pass extra bench flags after the script's name.
+# About 10 minutes on two cores (at aef6c6f); pass extra bench flags after the script's name.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release --features embree

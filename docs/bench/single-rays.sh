@@ -5,7 +5,7 @@
 # Primary visibility alone, and renders of depth 1 (primary and shadow rays:
 # the shading phase is the shadow rays, each one by one through the
 # accelerator: --shadows rays). Writes docs/bench/single-rays/.
-# About fifteen minutes on two cores.
+# About two minutes on two cores (at aef6c6f).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release --features embree
