@@ -20,6 +20,8 @@
 //! by its bounding rectangle. A larger section is always safe: it only makes
 //! a beam carry extra samples, which the exact per-ray acceptance rejects.
 
+use crate::geometry::edge_bands::orient;
+
 /// A screen point `(x, y)`.
 pub type Point = (f64, f64);
 
@@ -325,6 +327,36 @@ impl ConvexPolygon {
         }
         (range.0 <= range.1).then_some(range)
     }
+}
+
+/// The convex hull of the points `outline[i]` for `i` in `of`, as indices,
+/// counter-clockwise (Andrew's monotone chain, ties of the sort in the
+/// order of `of`), without the corners that turn left by no more than
+/// `area` (`orient`; a NaN turn counts as no turn).
+pub fn convex_hull(outline: &[(f64, f64)], of: &[usize], area: f64) -> Vec<usize> {
+    let mut sorted = of.to_vec();
+    sorted.sort_by(|&a, &b| {
+        outline[a]
+            .0
+            .total_cmp(&outline[b].0)
+            .then(outline[a].1.total_cmp(&outline[b].1))
+    });
+    let turns_left =
+        |a: usize, b: usize, c: usize| orient(outline[a], outline[b], outline[c]) > area;
+    let mut hull: Vec<usize> = Vec::with_capacity(2 * sorted.len());
+    for pass in [sorted.clone(), sorted.into_iter().rev().collect()] {
+        let start = hull.len();
+        for i in pass {
+            while hull.len() >= start + 2
+                && !turns_left(hull[hull.len() - 2], hull[hull.len() - 1], i)
+            {
+                hull.pop();
+            }
+            hull.push(i);
+        }
+        hull.pop();
+    }
+    hull
 }
 
 #[cfg(test)]

@@ -36,7 +36,7 @@
 //! object index whatever the order).
 
 use super::cells::{rank_by, BeamCells};
-use super::convex::{ConvexPolygon, HalfPlane, Point};
+use super::convex::{convex_hull, ConvexPolygon, HalfPlane, Point};
 use super::inner_piece::inner_piece;
 use crate::accel::octree::Octree;
 use crate::geometry::edge_bands::largest_coordinate;
@@ -720,26 +720,11 @@ fn bounding_frustum_outline(camera: &Camera, cone: &Cone, margin: f64) -> Option
             corners.push((camera.project_direction(corner - camera.eye)?, corner));
         }
     }
-    // Andrew's monotone chain, collinear points dropped.
-    corners.sort_by(|p, q| p.0 .0.total_cmp(&q.0 .0).then(p.0 .1.total_cmp(&q.0 .1)));
-    let turns_left = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
-        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0) > 0.0
-    };
-    let mut hull: Vec<((f64, f64), Vec3)> = Vec::with_capacity(16);
-    for backwards in [false, true] {
-        let start = hull.len();
-        for i in 0..corners.len() {
-            let point = corners[if backwards { corners.len() - 1 - i } else { i }];
-            while hull.len() >= start + 2
-                && !turns_left(hull[hull.len() - 2].0, hull[hull.len() - 1].0, point.0)
-            {
-                hull.pop();
-            }
-            hull.push(point);
-        }
-        hull.pop();
-    }
-    Some(hull.into_iter().map(|(_, corner)| corner).collect())
+    // Collinear points dropped.
+    let screen: Vec<Point> = corners.iter().map(|&(p, _)| p).collect();
+    let all: Vec<usize> = (0..corners.len()).collect();
+    let hull = convex_hull(&screen, &all, 0.0);
+    Some(hull.into_iter().map(|i| corners[i].1).collect())
 }
 
 /// A screen `x` interval `(lo, hi)`, empty when `lo > hi`.
@@ -1160,16 +1145,8 @@ mod tests {
             for _ in 0..200 {
                 let (a, b) = (rng.in_cube(3.0), rng.in_cube(3.0));
                 let bounds = Aabb::new(a.min(b), a.max(b));
-                let pick = |bit: bool, lo: f64, hi: f64| if bit { hi } else { lo };
                 let corners: Option<Vec<Point>> = (0..8)
-                    .map(|i| {
-                        let c = Vec3::new(
-                            pick(i & 1 != 0, bounds.min.x, bounds.max.x),
-                            pick(i & 2 != 0, bounds.min.y, bounds.max.y),
-                            pick(i & 4 != 0, bounds.min.z, bounds.max.z),
-                        );
-                        camera.project_direction(c - camera.eye)
-                    })
+                    .map(|i| camera.project_direction(box_corner(&bounds, i) - camera.eye))
                     .collect();
                 let got = screen_rectangle(&camera, &bounds, longest);
                 let bits =
@@ -1307,16 +1284,7 @@ mod tests {
                     b.z = a.z;
                 }
                 let bounds = Aabb::new(a.min(b), a.max(b));
-                let corners = (0..8).map(|i: usize| {
-                    let pick = |k: usize| {
-                        if i & 1 << k != 0 {
-                            bounds.max[k]
-                        } else {
-                            bounds.min[k]
-                        }
-                    };
-                    Vec3::new(pick(0), pick(1), pick(2)) - camera.eye
-                });
+                let corners = (0..8).map(|i| box_corner(&bounds, i) - camera.eye);
                 let ahead = corners.clone().all(|d| camera.forward.dot(d) > 0.0);
                 nan_corners += usize::from(
                     ahead
@@ -1336,6 +1304,19 @@ mod tests {
             }
         }
         assert!(nan_corners > 20, "{nan_corners} boxes with a NaN corner");
+    }
+
+    /// Corner `i` of `bounds`: the upper bound on axis `k` where bit `k` of
+    /// `i` is set (the corner order of `screen_rectangle`).
+    fn box_corner(bounds: &Aabb, i: usize) -> Vec3 {
+        let pick = |k: usize| {
+            if i & 1 << k != 0 {
+                bounds.max[k]
+            } else {
+                bounds.min[k]
+            }
+        };
+        Vec3::new(pick(0), pick(1), pick(2))
     }
 
     /// A 32x32 camera from `from` towards `at`, random up and angle; `None`

@@ -31,7 +31,8 @@
 //! samples that deep. The tests work in a frame where the outline spans 1,
 //! so they hold at every scale and distance from the origin.
 
-use crate::geometry::edge_bands::crosses_all;
+use super::convex::convex_hull;
+use crate::geometry::edge_bands::{crosses_all, orient};
 
 /// The margin of the tests, relative to the outline's extent: far above
 /// the rounding of the frame and of the tests' products of differences
@@ -186,42 +187,6 @@ fn surely_inside(outline: &Ring, m: (f64, f64), margin: f64) -> bool {
         let (a, b, _) = outline.edge(e);
         squared_distance(m, a, b) > margin * margin
     }) && crosses_all(&outline.points, m.0, m.1)
-}
-
-/// `(b - a) x (c - a)`: positive when `a`, `b`, `c` turn counter-clockwise.
-fn orient(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> f64 {
-    (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0)
-}
-
-/// The convex hull of the points `outline[i]` for `i` in `of`, as indices,
-/// counter-clockwise, corners whose turn is within `area` of straight left
-/// out (Andrew's monotone chain).
-fn convex_hull(outline: &[(f64, f64)], of: &[usize], area: f64) -> Vec<usize> {
-    let mut sorted = of.to_vec();
-    sorted.sort_by(|&a, &b| {
-        outline[a]
-            .0
-            .total_cmp(&outline[b].0)
-            .then(outline[a].1.total_cmp(&outline[b].1))
-    });
-    let mut hull: Vec<usize> = Vec::with_capacity(2 * sorted.len());
-    for pass in [sorted.clone(), sorted.into_iter().rev().collect()] {
-        let start = hull.len();
-        for i in pass {
-            while hull.len() >= start + 2
-                && orient(
-                    outline[hull[hull.len() - 2]],
-                    outline[hull[hull.len() - 1]],
-                    outline[i],
-                ) <= area
-            {
-                hull.pop();
-            }
-            hull.push(i);
-        }
-        hull.pop();
-    }
-    hull
 }
 
 /// The squared distance from `p` to the segment from `a` to `b`.

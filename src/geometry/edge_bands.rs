@@ -78,6 +78,13 @@ fn crosses_each_edge(points: &[(f64, f64)], pu: f64, pv: f64) -> bool {
     inside
 }
 
+/// `(b - a) x (c - a)`: positive when `a`, `b`, `c` turn
+/// counter-clockwise (twice the signed area of their triangle).
+#[inline]
+pub fn orient(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> f64 {
+    (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0)
+}
+
 /// The largest magnitude of any coordinate of `points` (the scale of their
 /// rounding).
 pub fn largest_coordinate(points: &[(f64, f64)]) -> f64 {

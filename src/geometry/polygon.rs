@@ -274,19 +274,15 @@ fn newell_normal(vertices: &[Vec3]) -> Vec3 {
     n
 }
 
-fn cross2(o: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
-    (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
-}
-
 fn barycentric(p: (f64, f64), a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> [f64; 3] {
-    let area = cross2(a, b, c);
+    let area = edge_bands::orient(a, b, c);
     if area == 0.0 {
         return [f64::NEG_INFINITY; 3];
     }
     [
-        cross2(p, b, c) / area,
-        cross2(a, p, c) / area,
-        cross2(a, b, p) / area,
+        edge_bands::orient(p, b, c) / area,
+        edge_bands::orient(a, p, c) / area,
+        edge_bands::orient(a, b, p) / area,
     ]
 }
 
@@ -307,7 +303,7 @@ fn ear_clip(points: &[(f64, f64)]) -> Vec<[usize; 3]> {
         let n = ring.len();
         let ear = (0..n).find(|&i| {
             let (a, b, c) = (ring[(i + n - 1) % n], ring[i], ring[(i + 1) % n]);
-            cross2(points[a], points[b], points[c]) > 0.0
+            edge_bands::orient(points[a], points[b], points[c]) > 0.0
                 && ring.iter().all(|&k| {
                     k == a || k == b || k == c || {
                         let w = barycentric(points[k], points[a], points[b], points[c]);
@@ -473,7 +469,7 @@ mod tests {
         assert_eq!(tris.len(), pts.len() - 2);
         let total: f64 = tris
             .iter()
-            .map(|t| cross2(pts[t[0]], pts[t[1]], pts[t[2]]) / 2.0)
+            .map(|t| edge_bands::orient(pts[t[0]], pts[t[1]], pts[t[2]]) / 2.0)
             .sum();
         assert!((total - 7.0).abs() < 1e-12);
     }
